@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Installs every Debian bookworm package the project builds, tests and runs with.
+# Idempotent: packages already present are left alone; apt's lists are refreshed at most
+# once per run, and only when something is missing. Must run as root (or via sudo).
+set -euo pipefail
+
+# Build and test set. Runtime-only extras (docker, prometheus for promtool, python for the
+# independent client test) are part of the test set because the test command needs them.
+BUILD_PKGS=(
+  cmake g++ make pkg-config ninja-build
+  libgrpc++-dev libgrpc-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  libbox2d-dev libeigen3-dev prometheus-cpp-dev
+  libgtest-dev libgmock-dev
+  libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
+  libcairo2-dev libgif-dev gnuplot-nox
+)
+TEST_PKGS=(
+  prometheus python3 python3-grpcio python3-numpy curl
+  docker.io docker-compose debootstrap
+)
+
+want=("${BUILD_PKGS[@]}")
+if [[ "${1:-}" != "--build-only" ]]; then want+=("${TEST_PKGS[@]}"); fi
+
+missing=()
+for p in "${want[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]} == 0)); then
+  echo "install-deps: all ${#want[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

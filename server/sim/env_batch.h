@@ -1,0 +1,72 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// EnvBatch holds the N landers of one vector and applies Gymnasium's autoreset rules. It
+// separates checking a request (once, up front, so a bad request changes nothing) from doing
+// it (over any split of the env index range, so a worker pool can run disjoint ranges in
+// parallel). LocalVectorEnv and the server's vector registry both build on it.
+//
+// Thread-safety: Validate* and Prepare* must not run concurrently with anything else on the
+// batch. After a successful Prepare*, *Range calls on disjoint [begin, end) ranges may run
+// concurrently from different threads; the caller joins them before the next request.
+
+#ifndef LANDER_SIM_ENV_BATCH_H_
+#define LANDER_SIM_ENV_BATCH_H_
+
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "server/sim/lunar_lander.h"
+#include "server/sim/vector_env.h"
+
+namespace lander {
+
+// Per-env results of the range calls, to feed metrics without a second pass.
+struct EpisodeEnd {
+  EpisodeOutcome outcome = EpisodeOutcome::kNone;  // kNone: the env did not finish this step
+  double episode_return = 0.0;
+  int episode_length = 0;
+};
+
+class EnvBatch {
+ public:
+  // INVALID_ARGUMENT for bad options or num_envs < 1.
+  static Status Create(const VectorEnvSpec& spec, std::unique_ptr<EnvBatch>* out);
+
+  const VectorEnvSpec& spec() const { return spec_; }
+  int num_envs() const { return spec_.num_envs; }
+
+  // Checks a reset request: seeds count, mask size. Then records it for ResetRange.
+  Status PrepareReset(const ResetArgs& args);
+  void ResetRange(int begin, int end, VectorStep* out);
+
+  // Checks a step request (count, values, preconditions). Then records it for StepRange.
+  // The spans must stay valid until the last StepRange of this request returns.
+  Status PrepareStepDiscrete(std::span<const int32_t> actions);
+  Status PrepareStepContinuous(std::span<const float> actions);
+  // Steps envs [begin, end). `ends` (may be null) receives, per env index, how an episode
+  // ended in this step (size num_envs).
+  void StepRange(int begin, int end, VectorStep* out, std::vector<EpisodeEnd>* ends);
+
+ private:
+  explicit EnvBatch(const VectorEnvSpec& spec);
+  void StepOne(int i, VectorStep* out, std::vector<EpisodeEnd>* ends);
+  void WriteObservation(const Observation& obs, float* row) const;
+
+  VectorEnvSpec spec_;
+  std::vector<std::unique_ptr<LunarLander>> envs_;
+  std::vector<uint8_t> needs_reset_;   // NEXT_STEP: finished last step; DISABLED: finished
+  std::vector<double> episode_return_;
+  std::vector<int> episode_length_;
+  std::vector<Observation> last_obs_;
+  bool ever_reset_ = false;
+
+  // The request being executed (set by Prepare*).
+  ResetArgs reset_args_;
+  std::span<const int32_t> discrete_actions_;
+  std::span<const float> continuous_actions_;
+};
+
+}  // namespace lander
+
+#endif  // LANDER_SIM_ENV_BATCH_H_

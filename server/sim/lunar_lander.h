@@ -1,0 +1,97 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// LunarLander is Gymnasium's LunarLander-v3 / LunarLanderContinuous-v3 (wrapped in its
+// 1000-step TimeLimit) on Box2D 2.4.1, with NumPy-exact seeding: the same seed gives the same
+// terrain, initial push, wind offsets and engine dispersion as Gymnasium. The physics engine is
+// 2.4.1 rather than the 2.3 snapshot Gymnasium bundles, so trajectories agree closely for the
+// first steps of flight and statistically after contacts (see README, "Fidelity").
+//
+// Thread-safety: an env is used by one thread at a time. Distinct envs may be stepped in
+// parallel from different threads.
+
+#ifndef LANDER_SIM_LUNAR_LANDER_H_
+#define LANDER_SIM_LUNAR_LANDER_H_
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "server/sim/lunar_lander_spec.h"
+#include "server/sim/numpy_random.h"
+#include "server/sim/status.h"
+
+class b2Body;
+class b2World;
+
+namespace lander {
+
+class LunarLander {
+ public:
+  // REQUIRES: ValidateOptions(options).ok(). Create() checks it for callers.
+  explicit LunarLander(const EnvOptions& options);
+  static Status Create(const EnvOptions& options, std::unique_ptr<LunarLander>* out);
+  ~LunarLander();
+
+  LunarLander(const LunarLander&) = delete;
+  LunarLander& operator=(const LunarLander&) = delete;
+
+  // Starts an episode in a brand-new Box2D world and returns its first observation (after the
+  // internal no-op step, as Gymnasium). With a seed the RNG restarts from it; without one the
+  // stream carries on (fresh OS entropy if no seed was ever given).
+  Observation Reset(std::optional<uint64_t> seed = std::nullopt);
+
+  // One step. FAILED_PRECONDITION before the first Reset; INVALID_ARGUMENT for a discrete
+  // action outside 0..3 (StepDiscrete), a non-finite continuous action (StepContinuous), or
+  // the wrong variant for this env. Finite continuous actions are clipped to [-1, 1].
+  // As in Gymnasium, stepping on after termination is allowed (it reports terminated again).
+  Status StepDiscrete(int action, StepResult* out);
+  Status StepContinuous(double main, double lateral, StepResult* out);
+
+  const EnvOptions& options() const { return options_; }
+  bool has_reset() const { return world_ != nullptr; }
+  int elapsed_steps() const { return elapsed_steps_; }
+  // Why the last step ended its episode (kNone if it did not).
+  EpisodeOutcome last_outcome() const { return last_outcome_; }
+
+  // State exposed for tests, the replay tool and rendering.
+  const std::array<double, 11>& terrain_y() const { return smooth_y_; }
+  static constexpr double kHelipadY = 400.0 / 30.0 / 4.0;
+  int64_t wind_idx() const { return wind_idx_; }
+  int64_t torque_idx() const { return torque_idx_; }
+  const b2World* world() const { return world_.get(); }
+  const b2Body* lander_body() const { return lander_; }
+  const std::array<b2Body*, 2>& leg_bodies() const { return legs_; }
+
+ private:
+  class ContactDetector;
+
+  // Engine power chosen by an action: m_power in {0} U (0.5, 1], s_power in {0} U (0.5, 1].
+  struct Engines {
+    double m_power = 0.0;
+    double s_power = 0.0;
+    double direction = 0.0;  // -1 left engine, +1 right engine
+  };
+
+  void BuildWorld();
+  void Advance(const Engines& engines, StepResult* out);
+
+  const EnvOptions options_;
+  std::optional<NumpyGenerator> rng_;
+  std::unique_ptr<ContactDetector> contact_detector_;
+  std::unique_ptr<b2World> world_;
+  b2Body* lander_ = nullptr;        // owned by world_
+  std::array<b2Body*, 2> legs_{};   // legs_[0] is Gymnasium's i = -1 leg; owned by world_
+  std::array<bool, 2> ground_contact_{};
+  bool game_over_ = false;
+  std::optional<double> prev_shaping_;
+  std::array<double, 11> smooth_y_{};
+  int64_t wind_idx_ = 0;
+  int64_t torque_idx_ = 0;
+  int elapsed_steps_ = 0;
+  EpisodeOutcome last_outcome_ = EpisodeOutcome::kNone;
+};
+
+}  // namespace lander
+
+#endif  // LANDER_SIM_LUNAR_LANDER_H_

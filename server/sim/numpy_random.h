@@ -1,0 +1,69 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// A bit-exact port of the part of NumPy's random module that Gymnasium's LunarLander uses:
+// SeedSequence -> PCG64 -> Generator.{random, uniform, integers}. With the same seed it yields
+// exactly the numbers `np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))`
+// yields, so terrain, initial push, wind offsets and engine dispersion match Gymnasium.
+//
+// Thread-safety: none; a generator belongs to one env, which one thread steps at a time.
+
+#ifndef LANDER_SIM_NUMPY_RANDOM_H_
+#define LANDER_SIM_NUMPY_RANDOM_H_
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+namespace lander {
+
+// NumPy's SeedSequence: hashes the entropy words into a pool of four 32-bit words and
+// generates state words from it. `entropy` is the seed split into 32-bit words, least
+// significant first.
+std::array<uint32_t, 8> SeedSequenceState8(std::span<const uint32_t> entropy);
+
+// NumPy's PCG64 (XSL-RR 128/64) bit generator, including its 32-bit output buffer.
+class Pcg64 {
+ public:
+  // Seeds as NumPy does from SeedSequence(seed); seed >= 0 of any size up to 64 bits.
+  explicit Pcg64(uint64_t seed);
+  // Seeds from arbitrary entropy words (NumPy's SeedSequence() uses 128 bits of OS entropy).
+  explicit Pcg64(std::span<const uint32_t> entropy);
+
+  uint64_t NextUint64();
+  // Low half of a fresh 64-bit output, then its buffered high half on the next call.
+  uint32_t NextUint32();
+  // (next_uint64 >> 11) * 2^-53, in [0, 1).
+  double NextDouble();
+
+ private:
+  void Seed(std::span<const uint32_t> entropy);
+
+  unsigned __int128 state_ = 0;
+  unsigned __int128 inc_ = 0;
+  bool has_uint32_ = false;
+  uint32_t uinteger_ = 0;
+};
+
+// The Generator methods the env draws from.
+class NumpyGenerator {
+ public:
+  explicit NumpyGenerator(uint64_t seed) : bits_(seed) {}
+  // 128 bits from std::random_device, as NumPy takes from the OS when given no seed.
+  static NumpyGenerator FromEntropy();
+
+  // Generator.random(): [0, 1).
+  double Random() { return bits_.NextDouble(); }
+  // Generator.uniform(lo, hi) = lo + (hi - lo) * random().
+  double Uniform(double lo, double hi) { return lo + (hi - lo) * bits_.NextDouble(); }
+  // Generator.integers(lo, hi) for int64 with hi exclusive and hi - lo - 1 < 2^32 - 1:
+  // Lemire's bounded rejection on the 32-bit stream. REQUIRES: lo < hi, hi - lo <= 2^32 - 1.
+  int64_t Integers(int64_t lo, int64_t hi);
+
+ private:
+  explicit NumpyGenerator(std::span<const uint32_t> entropy) : bits_(entropy) {}
+  Pcg64 bits_;
+};
+
+}  // namespace lander
+
+#endif  // LANDER_SIM_NUMPY_RANDOM_H_
