@@ -32,6 +32,8 @@ class EnvBatch {
  public:
   // INVALID_ARGUMENT for bad options or num_envs < 1.
   static Status Create(const VectorEnvSpec& spec, std::unique_ptr<EnvBatch>* out);
+  // REQUIRES: a spec Create() would accept.
+  explicit EnvBatch(const VectorEnvSpec& spec);
 
   const VectorEnvSpec& spec() const { return spec_; }
   int num_envs() const { return spec_.num_envs; }
@@ -49,7 +51,6 @@ class EnvBatch {
   void StepRange(int begin, int end, VectorStep* out, std::vector<EpisodeEnd>* ends);
 
  private:
-  explicit EnvBatch(const VectorEnvSpec& spec);
   void StepOne(int i, VectorStep* out, std::vector<EpisodeEnd>* ends);
   void WriteObservation(const Observation& obs, float* row) const;
 

@@ -22,6 +22,8 @@ class LocalVectorEnv final : public VectorEnv {
   // `pool` may be null (step on the calling thread); otherwise it must outlive the env.
   static Status Create(const VectorEnvSpec& spec, WorkerPool* pool,
                        std::unique_ptr<LocalVectorEnv>* out);
+  LocalVectorEnv(std::unique_ptr<EnvBatch> batch, WorkerPool* pool)
+      : batch_(std::move(batch)), pool_(pool) {}
 
   const VectorEnvSpec& spec() const override { return batch_->spec(); }
   Status Reset(const ResetArgs& args, VectorStep* out) override;
@@ -29,8 +31,6 @@ class LocalVectorEnv final : public VectorEnv {
   Status StepContinuous(std::span<const float> actions, VectorStep* out) override;
 
  private:
-  LocalVectorEnv(std::unique_ptr<EnvBatch> batch, WorkerPool* pool)
-      : batch_(std::move(batch)), pool_(pool) {}
   void Run(VectorStep* out, bool reset);
 
   std::unique_ptr<EnvBatch> batch_;

@@ -62,6 +62,9 @@ class LunarLander {
   const b2World* world() const { return world_.get(); }
   const b2Body* lander_body() const { return lander_; }
   const std::array<b2Body*, 2>& leg_bodies() const { return legs_; }
+  // For the benchmark of the bare physics: the live world, steppable without the env's logic.
+  b2World* mutable_world() { return world_.get(); }
+  b2Body* mutable_lander_body() { return lander_; }
 
  private:
   class ContactDetector;
@@ -74,7 +77,9 @@ class LunarLander {
   };
 
   void BuildWorld();
+  // The env's step without the time limit; Reset runs it once as the internal step.
   void Advance(const Engines& engines, StepResult* out);
+  void CountStep(StepResult* out);
 
   const EnvOptions options_;
   std::optional<NumpyGenerator> rng_;

@@ -36,8 +36,8 @@ uint32_t Mix(uint32_t x, uint32_t y) {
   return r;
 }
 
-constexpr unsigned __int128 kPcgMultiplier =
-    (static_cast<unsigned __int128>(0x2360ED051FC65DA4ULL) << 64) | 0x4385DF649FCCF645ULL;
+constexpr Uint128 kPcgMultiplier =
+    (static_cast<Uint128>(0x2360ED051FC65DA4ULL) << 64) | 0x4385DF649FCCF645ULL;
 
 }  // namespace
 
@@ -81,8 +81,8 @@ Pcg64::Pcg64(std::span<const uint32_t> entropy) { Seed(entropy); }
 void Pcg64::Seed(std::span<const uint32_t> entropy) {
   const std::array<uint32_t, 8> s = SeedSequenceState8(entropy);
   auto u64 = [&](int k) { return (static_cast<uint64_t>(s[2 * k + 1]) << 32) | s[2 * k]; };
-  const unsigned __int128 initstate = (static_cast<unsigned __int128>(u64(0)) << 64) | u64(1);
-  const unsigned __int128 initseq = (static_cast<unsigned __int128>(u64(2)) << 64) | u64(3);
+  const Uint128 initstate = (static_cast<Uint128>(u64(0)) << 64) | u64(1);
+  const Uint128 initseq = (static_cast<Uint128>(u64(2)) << 64) | u64(3);
   inc_ = (initseq << 1) | 1;
   state_ = 0;
   state_ = state_ * kPcgMultiplier + inc_;

@@ -16,6 +16,9 @@
 
 namespace lander {
 
+// PCG64's 128-bit state; GCC's extension (the `__extension__` keeps -Wpedantic quiet).
+__extension__ typedef unsigned __int128 Uint128;
+
 // NumPy's SeedSequence: hashes the entropy words into a pool of four 32-bit words and
 // generates state words from it. `entropy` is the seed split into 32-bit words, least
 // significant first.
@@ -38,8 +41,8 @@ class Pcg64 {
  private:
   void Seed(std::span<const uint32_t> entropy);
 
-  unsigned __int128 state_ = 0;
-  unsigned __int128 inc_ = 0;
+  Uint128 state_ = 0;
+  Uint128 inc_ = 0;
   bool has_uint32_ = false;
   uint32_t uinteger_ = 0;
 };

@@ -39,6 +39,8 @@ struct VectorEnvSpec {
   EnvOptions options;
   int num_envs = 1;
   AutoresetMode autoreset = AutoresetMode::kNextStep;
+  // Seed of the first reset when that reset carries none (env i gets seed + i).
+  std::optional<uint64_t> seed;
 };
 
 // How to reset. At most one of `seed` and `seeds` is set; empty `mask` means every env.
