@@ -1,0 +1,87 @@
+# Images of the Lunar Lander service, built from the repository root:
+#
+#   scripts/docker-base-image.sh                      # debian:bookworm-slim, also without a registry
+#   docker build -f docker/Dockerfile --target server  -t lander-server  .
+#   docker build -f docker/Dockerfile --target trainer -t lander-trainer .
+#
+# Both final images are the same `runtime` stage (every binary, runtime libraries only, user
+# `lander`) and differ only in entrypoint and health check, so the second costs no extra disk.
+# Plain Dockerfile syntax only: it builds with the classic builder (docker-compose v1, docker.io
+# 20.10 without BuildKit) as well as with BuildKit.
+
+ARG BASE_IMAGE=debian:bookworm-slim
+
+# ---- build: the Debian -dev packages and a Release build --------------------------------------
+FROM ${BASE_IMAGE} AS build
+ENV DEBIAN_FRONTEND=noninteractive
+# The package list lives in one place, scripts/install-deps.sh (BUILD_PKGS); this layer is rebuilt
+# only when that script changes.
+COPY scripts/install-deps.sh /tmp/install-deps.sh
+RUN bash /tmp/install-deps.sh --build-only && rm -rf /var/lib/apt/lists/*
+
+WORKDIR /src
+# Sources in the order they change least often; docs/ and tests/ are not sent (.dockerignore)
+# and no test is built, so editing them never invalidates this stage.
+COPY CMakeLists.txt ./
+COPY proto/ proto/
+COPY server/ server/
+COPY client/ client/
+COPY trainer/ trainer/
+
+# x86-64-v3 (AVX2+FMA), never "native": the image must run on any recent x86-64 machine.
+ARG LANDER_ARCH=x86-64-v3
+ARG BUILD_JOBS=2
+# The binaries the runtime stage must contain; the build fails if one of them was not built.
+ARG LANDER_BINARIES="lander-server lander-client lander-train lander-sim"
+RUN cmake -S /src -B /build -G Ninja \
+      -DCMAKE_BUILD_TYPE=Release \
+      -DLANDER_ARCH=${LANDER_ARCH} \
+      -DLANDER_BUILD_TESTS=OFF \
+      -DLANDER_BUILD_BENCHMARKS=OFF \
+ && cmake --build /build -j${BUILD_JOBS} \
+ && mkdir -p /out/bin \
+ && for b in ${LANDER_BINARIES}; do \
+      f=$(find /build -type f -name "$b" -perm -u+x | head -n1); \
+      if [ -z "$f" ]; then echo "docker build: binary $b was not built" >&2; exit 1; fi; \
+      strip -o "/out/bin/$b" "$f"; \
+    done \
+ && echo "runtime packages the binaries link against (keep the runtime stage in sync):" \
+ && ldd /out/bin/* | awk '$2 == "=>" && $3 ~ /^\// {print $3}' | sort -u \
+      | while read -r lib; do dpkg -S "*/$(basename "$lib")" 2>/dev/null | head -n1 | cut -d: -f1; done \
+      | sort -u | tr '\n' ' ' && echo
+
+# ---- runtime: libraries only, non-root ----------------------------------------------------------
+FROM ${BASE_IMAGE} AS runtime
+ENV DEBIAN_FRONTEND=noninteractive
+# Runtime libraries of the binaries (the build stage prints the list it derives from ldd; the
+# ldd check below fails the build if one is missing). tini reaps and forwards signals as PID 1.
+RUN apt-get update -qq \
+ && apt-get install -y -qq --no-install-recommends \
+      libgrpc++1.51 libprotobuf32 libprometheus-cpp-pull1.0 libprometheus-cpp-core1.0 \
+      libbox2d2 libspdlog1.10 libfmt9 libcairo2 libgif7 tini \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/log/apt /var/log/dpkg.log
+RUN groupadd --system --gid 10001 lander \
+ && useradd --system --uid 10001 --gid 10001 --create-home --home-dir /home/lander \
+      --shell /usr/sbin/nologin lander \
+ && install -d -o lander -g lander /home/lander/runs
+COPY --from=build /out/bin/ /usr/local/bin/
+RUN if ldd /usr/local/bin/* | grep 'not found'; then \
+      echo "docker build: a runtime library is missing from the runtime stage" >&2; exit 1; fi
+USER lander
+WORKDIR /home/lander
+LABEL org.opencontainers.image.title="Lunar Lander service" \
+      org.opencontainers.image.description="LunarLander-v3 over gRPC: lander-server, lander-client, lander-train, lander-sim"
+
+# ---- server: gRPC on 50051, Prometheus metrics on 9464 ------------------------------------------
+FROM runtime AS server
+EXPOSE 50051 9464
+HEALTHCHECK --interval=5s --timeout=3s --start-period=5s --retries=3 \
+  CMD ["lander-client", "--server", "127.0.0.1:50051", "health"]
+ENTRYPOINT ["tini", "--", "lander-server"]
+CMD ["--listen", "0.0.0.0:50051", "--metrics", "0.0.0.0:9464"]
+
+# ---- trainer: PPO against a server, Prometheus metrics on 9465 ----------------------------------
+FROM runtime AS trainer
+EXPOSE 9465
+ENTRYPOINT ["tini", "--", "lander-train"]
+CMD ["--help"]

@@ -1,0 +1,84 @@
+# The Lunar Lander stack: a server (one or more replicas), a PPO trainer that trains against it,
+# and Prometheus scraping both. Written for Debian's docker-compose 1.29 (file format 2.4: it
+# keeps `depends_on: condition: service_healthy`), and works with `docker compose` v2 too.
+#
+#   scripts/docker-base-image.sh                                 # once: debian:bookworm-slim
+#   docker-compose -f docker/compose.yaml up --build             # train; Prometheus on :9090
+#   LANDER_SERVER_PORTS=50051-50053 LANDER_SERVER_METRICS_PORTS=9464-9466 \
+#     docker-compose -f docker/compose.yaml up --build --scale server=3   # three replicas
+#
+# Every published port binds to ${LANDER_BIND} (127.0.0.1 unless set); a port variable of 0
+# publishes on an ephemeral port (`docker-compose port SERVICE PORT` tells which).
+# More in docs/readme/docker.md.
+version: "2.4"
+
+x-build: &build
+  context: ..
+  dockerfile: docker/Dockerfile
+  args:
+    BASE_IMAGE: ${LANDER_BASE_IMAGE:-debian:bookworm-slim}
+    BUILD_JOBS: ${LANDER_BUILD_JOBS:-2}
+
+services:
+  server:
+    build:
+      <<: *build
+      target: server
+    image: ${LANDER_IMAGE_PREFIX:-lander}-server:${LANDER_TAG:-latest}
+    init: false  # the image runs tini itself
+    command:
+      - --listen=0.0.0.0:50051
+      - --metrics=0.0.0.0:9464
+    ports:
+      # A host port range lets `--scale server=N` publish one port of the range per replica.
+      - "${LANDER_BIND:-127.0.0.1}:${LANDER_SERVER_PORTS:-50051}:50051"
+      - "${LANDER_BIND:-127.0.0.1}:${LANDER_SERVER_METRICS_PORTS:-9464}:9464"
+    healthcheck:
+      test: ["CMD", "lander-client", "--server", "127.0.0.1:50051", "health"]
+      interval: 5s
+      timeout: 3s
+      retries: 3
+      start_period: 5s
+    restart: "no"
+
+  trainer:
+    build:
+      <<: *build
+      target: trainer
+    image: ${LANDER_IMAGE_PREFIX:-lander}-trainer:${LANDER_TAG:-latest}
+    depends_on:
+      server:
+        condition: service_healthy
+    # dns:/// resolves `server` to every replica; round-robin balancing pins each of the
+    # trainer's session streams to one replica, so --sessions spreads the envs across them.
+    command:
+      - train
+      - --server=dns:///server:50051
+      - --lb=round_robin
+      - --envs=${LANDER_TRAIN_ENVS:-16}
+      - --sessions=${LANDER_TRAIN_SESSIONS:-4}
+      - --updates=${LANDER_TRAIN_UPDATES:-1000}
+      - --metrics=0.0.0.0:9465
+      - --out=/home/lander/runs/compose
+    ports:
+      - "${LANDER_BIND:-127.0.0.1}:${LANDER_TRAINER_METRICS_PORT:-9465}:9465"
+    volumes:
+      - runs:/home/lander/runs
+    restart: "no"
+
+  prometheus:
+    build:
+      context: .
+      dockerfile: prometheus/Dockerfile
+      args:
+        BASE_IMAGE: ${LANDER_BASE_IMAGE:-debian:bookworm-slim}
+    image: ${LANDER_IMAGE_PREFIX:-lander}-prometheus:${LANDER_TAG:-latest}
+    ports:
+      - "${LANDER_BIND:-127.0.0.1}:${LANDER_PROMETHEUS_PORT:-9090}:9090"
+    volumes:
+      - prometheus:/prometheus
+    restart: "no"
+
+volumes:
+  runs:
+  prometheus:
