@@ -1,0 +1,22 @@
+# The service: env registry, sessions, gRPC service and metrics (lander_service), and the
+# lander-server executable. The simulator (server/sim) is added by the top-level CMakeLists.
+find_package(spdlog CONFIG REQUIRED)
+
+add_library(lander_service STATIC
+  env_registry.cc
+  lander_service.cc
+  proto_convert.cc
+  render.cc
+  request_runner.cc
+  server_metrics.cc
+  session_reactor.cc
+)
+target_include_directories(lander_service PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lander_service PUBLIC
+  lander_sim lander_proto gRPC::grpc++ protobuf::libprotobuf
+  prometheus-cpp::core spdlog::spdlog)
+
+add_executable(lander-server main.cc)
+target_link_libraries(lander-server PRIVATE
+  lander_service gRPC::grpc++_reflection prometheus-cpp::pull CLI11::CLI11 spdlog::spdlog)
+install(TARGETS lander-server RUNTIME DESTINATION bin)

@@ -1,0 +1,69 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// LanderServiceImpl is lander.v1.LanderService on gRPC's callback API. Handlers never run
+// physics: they hand requests to RequestRunner, whose worker-pool completion finishes the RPC
+// (see engineering notes §1: callback reactions run on only cores/2 threads). The unary RPCs
+// and the Session stream share RequestRunner, so they behave identically.
+//
+// Client identity: metadata `x-lander-client-id`, else the call's peer address.
+//
+// Thread-safety: gRPC calls the handlers from many threads; the class has no mutable state
+// besides an atomic session counter.
+
+#ifndef LANDER_SERVER_LANDER_SERVICE_H_
+#define LANDER_SERVER_LANDER_SERVICE_H_
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "lander/v1/lander.grpc.pb.h"
+#include "server/request_runner.h"
+#include "server/server_metrics.h"
+
+namespace lander::server {
+
+inline constexpr char kClientIdMetadataKey[] = "x-lander-client-id";
+
+// The client id of a call: its x-lander-client-id metadata, else its peer address.
+std::string ClientIdOf(const grpc::CallbackServerContext& context);
+
+class LanderServiceImpl final : public v1::LanderService::CallbackService {
+ public:
+  // Both must outlive the service. `metrics` may be null.
+  LanderServiceImpl(RequestRunner* runner, ServerMetrics* metrics);
+
+  grpc::ServerUnaryReactor* GetSpec(grpc::CallbackServerContext* context,
+                                    const v1::GetSpecRequest* request, v1::Spec* response) override;
+  grpc::ServerUnaryReactor* Make(grpc::CallbackServerContext* context,
+                                 const v1::MakeRequest* request,
+                                 v1::MakeResponse* response) override;
+  grpc::ServerUnaryReactor* Reset(grpc::CallbackServerContext* context,
+                                  const v1::ResetRequest* request,
+                                  v1::ResetResponse* response) override;
+  grpc::ServerUnaryReactor* Step(grpc::CallbackServerContext* context,
+                                 const v1::StepRequest* request,
+                                 v1::StepResponse* response) override;
+  grpc::ServerUnaryReactor* Close(grpc::CallbackServerContext* context,
+                                  const v1::CloseRequest* request,
+                                  v1::CloseResponse* response) override;
+  grpc::ServerUnaryReactor* Render(grpc::CallbackServerContext* context,
+                                   const v1::RenderRequest* request,
+                                   v1::RenderResponse* response) override;
+  grpc::ServerBidiReactor<v1::SessionRequest, v1::SessionResponse>* Session(
+      grpc::CallbackServerContext* context) override;
+
+ private:
+  // Finishes a request that was answered inline.
+  grpc::ServerUnaryReactor* FinishInline(grpc::CallbackServerContext* context, Method method,
+                                         std::chrono::steady_clock::time_point start,
+                                         const Status& status);
+
+  RequestRunner* const runner_;
+  ServerMetrics* const metrics_;
+  std::atomic<uint64_t> next_session_id_{1};
+};
+
+}  // namespace lander::server
+
+#endif  // LANDER_SERVER_LANDER_SERVICE_H_

@@ -1,0 +1,173 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// lander-server: LunarLander-v3 envs behind gRPC (lander.v1.LanderService), with health
+// checking, reflection and a Prometheus endpoint. Prints one ready line on stdout once it is
+// serving; SIGTERM or SIGINT drains it (health NOT_SERVING, no new calls, in-flight calls get
+// up to --grace-period seconds) and it exits 0.
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <prometheus/exposer.h>
+#include <signal.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "server/env_registry.h"
+#include "server/lander_service.h"
+#include "server/request_runner.h"
+#include "server/server_config.h"
+#include "server/server_metrics.h"
+#include "server/sim/worker_pool.h"
+
+namespace {
+
+using lander::server::ServerLimits;
+
+struct Flags {
+  std::string listen = "0.0.0.0:50051";
+  std::string metrics = "0.0.0.0:9464";
+  int workers = 0;
+  ServerLimits limits;
+  double grace_period_seconds = 5.0;
+  std::string log_level = "info";
+};
+
+std::string HostOf(const std::string& address) {
+  const auto colon = address.rfind(':');
+  return colon == std::string::npos ? address : address.substr(0, colon);
+}
+
+int Serve(const Flags& flags) {
+  lander::server::ServerMetrics metrics(flags.limits.max_envs_total);
+  std::unique_ptr<prometheus::Exposer> exposer;
+  std::string metrics_address = "disabled";
+  if (!flags.metrics.empty()) {
+    try {
+      exposer = std::make_unique<prometheus::Exposer>(flags.metrics);
+    } catch (const std::exception& e) {
+      spdlog::critical("cannot serve metrics on {}: {}", flags.metrics, e.what());
+      return 1;
+    }
+    exposer->RegisterCollectable(metrics.registry());
+    const auto ports = exposer->GetListeningPorts();
+    metrics_address =
+        HostOf(flags.metrics) + ":" + (ports.empty() ? std::string("?") : std::to_string(ports[0]));
+  }
+
+  // Declaration order is teardown order reversed: the server goes first, then the pool (its
+  // tasks call into the registry), then the registry.
+  lander::server::EnvRegistry registry(flags.limits, &metrics);
+  lander::WorkerPool pool(flags.workers);
+  lander::server::RequestRunner runner(flags.limits, &registry, &pool, &metrics);
+  lander::server::LanderServiceImpl service(&runner, &metrics);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(flags.listen, grpc::InsecureServerCredentials(), &port);
+  builder.RegisterService(&service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0) {
+    spdlog::critical("cannot listen for gRPC on {} (address in use or malformed?)", flags.listen);
+    return 1;
+  }
+  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  health->SetServingStatus(true);
+  health->SetServingStatus("lander.v1.LanderService", true);
+  registry.StartReaper();
+
+  const std::string grpc_address = HostOf(flags.listen) + ":" + std::to_string(port);
+  spdlog::info(
+      "serving on {} with {} worker(s); limits: {} envs total, {} per client, {} per vector, "
+      "lease {} s; metrics on {}",
+      grpc_address, pool.num_threads(), flags.limits.max_envs_total,
+      flags.limits.max_envs_per_client, flags.limits.max_envs_per_vector,
+      flags.limits.lease_timeout_seconds, metrics_address);
+  std::printf("lander-server listening grpc=%s metrics=%s\n", grpc_address.c_str(),
+              metrics_address.c_str());
+  std::fflush(stdout);
+
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  int signal_number = 0;
+  while (sigwait(&signals, &signal_number) != 0) {
+  }
+  spdlog::info("received {}, draining for up to {} s", strsignal(signal_number),
+               flags.grace_period_seconds);
+
+  health->Shutdown();  // every service reports NOT_SERVING from now on
+  const auto deadline = std::chrono::system_clock::now() +
+                        std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                            std::chrono::duration<double>(flags.grace_period_seconds));
+  server->Shutdown(deadline);
+  server->Wait();
+  spdlog::info("drained; {} env(s) still allocated are freed now, exiting", registry.envs_live());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Block the shutdown signals before any thread exists, so every thread inherits the mask
+  // and only sigwait in Serve sees them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  Flags flags;
+  CLI::App app{"lander-server: Gymnasium's LunarLander-v3 as a gRPC service (lander.v1)"};
+  app.set_version_flag("--version", std::string(lander::server::kServerVersion));
+  app.add_option("--listen", flags.listen, "gRPC listen address host:port (port 0: any free port)")
+      ->capture_default_str();
+  app.add_option("--metrics", flags.metrics,
+                 "Prometheus endpoint host:port, serving /metrics (empty string: disabled)")
+      ->capture_default_str();
+  app.add_option("--workers", flags.workers, "Physics worker threads (0: one per core)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--max-envs", flags.limits.max_envs_total, "Most envs on the server in total")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-envs-per-client", flags.limits.max_envs_per_client,
+                 "Most envs one client id may hold (0: no per-client quota)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--max-batch", flags.limits.max_envs_per_vector,
+                 "Most envs in one vector (num_envs of one Make)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--lease-timeout", flags.limits.lease_timeout_seconds,
+                 "Seconds of idleness after which a vector made by unary Make is reclaimed "
+                 "(0: never)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--grace-period", flags.grace_period_seconds,
+                 "Seconds in-flight calls get to finish after SIGTERM/SIGINT")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--log-level", flags.log_level, "Log level on stderr")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  // spdlog's default logger writes to stdout, which carries only the ready line.
+  auto logger = spdlog::stderr_color_mt("lander-server");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(spdlog::level::from_str(flags.log_level));
+  return Serve(flags);
+}

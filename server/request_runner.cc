@@ -1,0 +1,174 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+
+#include "server/request_runner.h"
+
+#include <span>
+#include <string>
+#include <utility>
+
+#include "server/proto_convert.h"
+#include "server/render.h"
+#include "server/sim/local_vector_env.h"
+
+namespace lander::server {
+
+RequestRunner::RequestRunner(const ServerLimits& limits, EnvRegistry* registry, WorkerPool* pool,
+                             ServerMetrics* metrics)
+    : limits_(limits), registry_(registry), pool_(pool), metrics_(metrics) {}
+
+void RequestRunner::GetSpec(v1::Spec* spec) const { FillSpec(limits_, spec); }
+
+Status RequestRunner::Make(const Caller& caller, const v1::MakeRequest& request,
+                           v1::MakeResponse* response) {
+  VectorEnvSpec spec;
+  LANDER_RETURN_IF_ERROR(ToVectorEnvSpec(request, &spec));
+  std::shared_ptr<Vector> vector;
+  LANDER_RETURN_IF_ERROR(registry_->Create(caller.client_id, caller.session_id, spec, &vector));
+  response->set_vector_id(vector->id);
+  response->set_num_envs(spec.num_envs);
+  const bool leased = caller.session_id == 0 && limits_.lease_timeout_seconds > 0;
+  response->set_lease_timeout_seconds(leased ? limits_.lease_timeout_seconds : 0.0);
+  return Status::Ok();
+}
+
+Status RequestRunner::Close(const Caller& caller, const v1::CloseRequest& request) {
+  return registry_->Close(caller.client_id, request.vector_id());
+}
+
+void RequestRunner::CloseSession(uint64_t session_id) { registry_->CloseSession(session_id); }
+
+void RequestRunner::Reset(const Caller& caller, const v1::ResetRequest& request,
+                          v1::ResetResponse* response, Completion* completion) {
+  std::shared_ptr<Vector> held;
+  Status status = registry_->Acquire(caller.client_id, request.vector_id(), &held);
+  if (!status.ok()) {
+    completion->OnComplete(status);
+    return;
+  }
+  Vector* vector = held.get();
+  status = ToResetArgs(request, &vector->reset_args);
+  if (status.ok()) status = vector->batch->PrepareReset(vector->reset_args);
+  if (!status.ok()) {
+    registry_->Release(vector);
+    completion->OnComplete(status);
+    return;
+  }
+  vector->completion = completion;
+  vector->response = response;
+  vector->self = std::move(held);
+  pool_->ParallelFor(
+      vector->batch->num_envs(), kMinEnvsPerChunk,
+      [vector](int begin, int end) { vector->batch->ResetRange(begin, end, &vector->result); },
+      [this, vector] { FinishReset(vector); });
+}
+
+void RequestRunner::FinishReset(Vector* vector) {
+  ToResetResponse(vector->result, static_cast<v1::ResetResponse*>(vector->response));
+  if (metrics_ != nullptr) {
+    const auto& mask = vector->reset_args.mask;
+    int count = vector->batch->num_envs();
+    if (!mask.empty()) {
+      count = 0;
+      for (uint8_t m : mask) count += m != 0;
+    }
+    metrics_->RecordResets(count);
+  }
+  EndRequest(vector, Status::Ok());
+}
+
+void RequestRunner::Step(const Caller& caller, const v1::StepRequest& request,
+                         v1::StepResponse* response, Completion* completion) {
+  std::shared_ptr<Vector> held;
+  Status status = registry_->Acquire(caller.client_id, request.vector_id(), &held);
+  if (!status.ok()) {
+    completion->OnComplete(status);
+    return;
+  }
+  Vector* vector = held.get();
+  if (request.discrete_actions_size() > 0 && request.continuous_actions_size() > 0) {
+    status = Status::InvalidArgument(
+        "send either discrete_actions or continuous_actions, not both (this vector is " +
+        std::string(vector->batch->spec().options.continuous ? "continuous" : "discrete") + ")");
+  } else if (request.continuous_actions_size() > 0) {
+    status = vector->batch->PrepareStepContinuous(std::span<const float>(
+        request.continuous_actions().data(), request.continuous_actions_size()));
+  } else {
+    status = vector->batch->PrepareStepDiscrete(std::span<const int32_t>(
+        request.discrete_actions().data(), request.discrete_actions_size()));
+  }
+  if (!status.ok()) {
+    registry_->Release(vector);
+    completion->OnComplete(status);
+    return;
+  }
+  vector->completion = completion;
+  vector->response = response;
+  vector->self = std::move(held);
+  pool_->ParallelFor(
+      vector->batch->num_envs(), kMinEnvsPerChunk,
+      [vector](int begin, int end) {
+        vector->batch->StepRange(begin, end, &vector->result, &vector->ends);
+      },
+      [this, vector] { FinishStep(vector); });
+}
+
+void RequestRunner::FinishStep(Vector* vector) {
+  ToStepResponse(vector->result, vector->batch->spec().autoreset,
+                 static_cast<v1::StepResponse*>(vector->response));
+  if (metrics_ != nullptr) {
+    metrics_->RecordStepBatch(vector->batch->num_envs());
+    for (const EpisodeEnd& end : vector->ends) {
+      if (end.outcome != EpisodeOutcome::kNone) metrics_->RecordEpisodeEnd(end);
+    }
+  }
+  EndRequest(vector, Status::Ok());
+}
+
+void RequestRunner::Render(const Caller& caller, const v1::RenderRequest& request,
+                           v1::RenderResponse* response, Completion* completion) {
+  std::shared_ptr<Vector> held;
+  Status status = registry_->Acquire(caller.client_id, request.vector_id(), &held);
+  if (!status.ok()) {
+    completion->OnComplete(status);
+    return;
+  }
+  Vector* vector = held.get();
+  const int n = vector->batch->num_envs();
+  if (!vector->batch->spec().options.render) {
+    status = Status::FailedPrecondition(
+        "vector " + std::to_string(request.vector_id()) +
+        " was made without options.render = true; make a vector with render = true to get "
+        "frames (it also simulates the engine particles the frames show)");
+  } else if (request.env_index() < 0 || request.env_index() >= n) {
+    status = Status::InvalidArgument("env_index = " + std::to_string(request.env_index()) +
+                                     " is outside this vector's envs 0.." + std::to_string(n - 1));
+  } else if (!v1::ImageFormat_IsValid(request.format())) {
+    status = Status::InvalidArgument("format = " + std::to_string(request.format()) +
+                                     " is not a known image format: use PNG (0) or RGB (1)");
+  }
+  if (!status.ok()) {
+    registry_->Release(vector);
+    completion->OnComplete(status);
+    return;
+  }
+  vector->completion = completion;
+  vector->response = response;
+  vector->self = std::move(held);
+  const int env_index = request.env_index();
+  const v1::ImageFormat format = request.format();
+  pool_->Submit([this, vector, env_index, format] {
+    EndRequest(vector, RenderFrame(*vector->batch, env_index, format,
+                                   static_cast<v1::RenderResponse*>(vector->response)));
+  });
+}
+
+void RequestRunner::EndRequest(Vector* vector, const Status& status) {
+  Completion* completion = std::exchange(vector->completion, nullptr);
+  vector->response = nullptr;
+  // Keeps the vector alive past Release even if it was closed meanwhile (session ended).
+  std::shared_ptr<Vector> keep = std::move(vector->self);
+  registry_->Release(vector);
+  completion->OnComplete(status);
+}
+
+}  // namespace lander::server

@@ -1,0 +1,70 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// RequestRunner carries out the service's requests against the env registry and the worker
+// pool. Unary handlers and Session streams both go through it, so validation, errors,
+// ownership and metrics are the same on both transports.
+//
+// Make, Close and GetSpec are cheap and answer inline. Reset, Step and Render run on the
+// worker pool: the caller's thread only validates (so a bad request changes nothing) and
+// enqueues; the worker that finishes last fills the response and calls
+// Completion::OnComplete. The request and response objects must stay valid until then.
+//
+// Thread-safety: all methods may be called from any thread.
+
+#ifndef LANDER_SERVER_REQUEST_RUNNER_H_
+#define LANDER_SERVER_REQUEST_RUNNER_H_
+
+#include <cstdint>
+#include <string_view>
+
+#include "lander/v1/lander.pb.h"
+#include "server/completion.h"
+#include "server/env_registry.h"
+#include "server/server_config.h"
+#include "server/server_metrics.h"
+#include "server/sim/worker_pool.h"
+
+namespace lander::server {
+
+// Who is asking: the client id owns vectors and counts against its quota; a non-zero session
+// id ties the vectors it makes to that Session stream.
+struct Caller {
+  std::string_view client_id;
+  uint64_t session_id = 0;
+};
+
+class RequestRunner {
+ public:
+  // All pointers must outlive the runner. `metrics` may be null.
+  RequestRunner(const ServerLimits& limits, EnvRegistry* registry, WorkerPool* pool,
+                ServerMetrics* metrics);
+
+  void GetSpec(v1::Spec* spec) const;
+  Status Make(const Caller& caller, const v1::MakeRequest& request, v1::MakeResponse* response);
+  Status Close(const Caller& caller, const v1::CloseRequest& request);
+
+  void Reset(const Caller& caller, const v1::ResetRequest& request, v1::ResetResponse* response,
+             Completion* completion);
+  void Step(const Caller& caller, const v1::StepRequest& request, v1::StepResponse* response,
+            Completion* completion);
+  void Render(const Caller& caller, const v1::RenderRequest& request, v1::RenderResponse* response,
+              Completion* completion);
+
+  // Closes the vectors of a Session stream that has ended.
+  void CloseSession(uint64_t session_id);
+
+ private:
+  // Hands the held vector to the pool's completion; ends the request.
+  void FinishReset(Vector* vector);
+  void FinishStep(Vector* vector);
+  void EndRequest(Vector* vector, const Status& status);
+
+  const ServerLimits limits_;
+  EnvRegistry* const registry_;
+  WorkerPool* const pool_;
+  ServerMetrics* const metrics_;
+};
+
+}  // namespace lander::server
+
+#endif  // LANDER_SERVER_REQUEST_RUNNER_H_
