@@ -37,8 +37,9 @@ Status EnvBatch::Create(const VectorEnvSpec& spec, std::unique_ptr<EnvBatch>* ou
 Status EnvBatch::PrepareReset(const ResetArgs& args) {
   const size_t n = static_cast<size_t>(num_envs());
   if (args.seed.has_value() && !args.seeds.empty()) {
-    return Status::InvalidArgument("give either one seed (env i gets seed + i) or one seed per "
-                                   "env, not both");
+    return Status::InvalidArgument(
+        "give either one seed (env i gets seed + i) or one seed per "
+        "env, not both");
   }
   if (!args.seeds.empty() && args.seeds.size() != n) {
     return Status::InvalidArgument("got " + std::to_string(args.seeds.size()) +
@@ -103,8 +104,9 @@ Status EnvBatch::PrepareStepDiscrete(std::span<const int32_t> actions) {
     }
     if (spec_.autoreset == AutoresetMode::kDisabled && needs_reset_[i]) {
       return Status::FailedPrecondition(
-          EnvName(i) + " has finished its episode and autoreset is DISABLED: reset it (with a "
-                       "mask selecting it) before stepping again");
+          EnvName(i) +
+          " has finished its episode and autoreset is DISABLED: reset it (with a "
+          "mask selecting it) before stepping again");
     }
   }
   discrete_actions_ = actions;
@@ -138,8 +140,9 @@ Status EnvBatch::PrepareStepContinuous(std::span<const float> actions) {
     }
     if (spec_.autoreset == AutoresetMode::kDisabled && needs_reset_[i]) {
       return Status::FailedPrecondition(
-          EnvName(i) + " has finished its episode and autoreset is DISABLED: reset it (with a "
-                       "mask selecting it) before stepping again");
+          EnvName(i) +
+          " has finished its episode and autoreset is DISABLED: reset it (with a "
+          "mask selecting it) before stepping again");
     }
   }
   continuous_actions_ = actions;

@@ -56,7 +56,7 @@ class EnvBatch {
 
   VectorEnvSpec spec_;
   std::vector<std::unique_ptr<LunarLander>> envs_;
-  std::vector<uint8_t> needs_reset_;   // NEXT_STEP: finished last step; DISABLED: finished
+  std::vector<uint8_t> needs_reset_;  // NEXT_STEP: finished last step; DISABLED: finished
   std::vector<double> episode_return_;
   std::vector<int> episode_length_;
   std::vector<Observation> last_obs_;

@@ -14,7 +14,7 @@ struct Todo {
 };
 
 Todo Targets(const Observation& s) {
-  double angle_targ = s[0] * 0.5 + s[2] * 1.0;  // angle should point towards centre
+  double angle_targ = s[0] * 0.5 + s[2] * 1.0;     // angle should point towards centre
   angle_targ = std::clamp(angle_targ, -0.4, 0.4);  // more than 0.4 radians (22 degrees) is bad
   const double hover_targ = 0.55 * std::fabs(static_cast<double>(s[0]));  // target y
   double angle_todo = (angle_targ - s[4]) * 0.5 - s[5] * 1.0;

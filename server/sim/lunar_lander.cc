@@ -265,14 +265,14 @@ Status LunarLander::StepContinuous(double main, double lateral, StepResult* out)
 void LunarLander::Advance(const Engines& engines, StepResult* out) {
   // §4.1 wind, gated by the contact flags the previous step left.
   if (options_.enable_wind && !(ground_contact_[0] || ground_contact_[1])) {
-    const double wind_mag = std::tanh(std::sin(0.02 * wind_idx_) +
-                                      std::sin(std::numbers::pi * 0.01 * wind_idx_)) *
-                            options_.wind_power;
+    const double wind_mag =
+        std::tanh(std::sin(0.02 * wind_idx_) + std::sin(std::numbers::pi * 0.01 * wind_idx_)) *
+        options_.wind_power;
     ++wind_idx_;
     lander_->ApplyForceToCenter(Vec(wind_mag, 0.0), true);
-    const double torque_mag = std::tanh(std::sin(0.02 * torque_idx_) +
-                                        std::sin(std::numbers::pi * 0.01 * torque_idx_)) *
-                              options_.turbulence_power;
+    const double torque_mag =
+        std::tanh(std::sin(0.02 * torque_idx_) + std::sin(std::numbers::pi * 0.01 * torque_idx_)) *
+        options_.turbulence_power;
     ++torque_idx_;
     lander_->ApplyTorque(static_cast<float>(torque_mag), true);
   }
@@ -300,13 +300,19 @@ void LunarLander::Advance(const Engines& engines, StepResult* out) {
     const double ox = tip[0] * dispersion0 + side[0] * b;
     const double oy = -tip[1] * dispersion0 - side[1] * b;
     const b2Vec2 pos = lander_->GetPosition();
-    const b2Vec2 impulse_pos = Vec(pos.x + ox - tip[0] * 17 / kScale,
-                                   pos.y + oy + tip[1] * kSideEngineHeight / kScale);
+    const b2Vec2 impulse_pos =
+        Vec(pos.x + ox - tip[0] * 17 / kScale, pos.y + oy + tip[1] * kSideEngineHeight / kScale);
     lander_->ApplyLinearImpulse(Vec(-ox * kSideEnginePower * s, -oy * kSideEnginePower * s),
                                 impulse_pos, true);
   }
 
-  world_->Step(static_cast<float>(1.0 / kFps), kVelocityIterations, kPositionIterations);
+  if (physics_timer_ == nullptr) {
+    world_->Step(static_cast<float>(1.0 / kFps), kVelocityIterations, kPositionIterations);
+  } else {
+    const auto start = std::chrono::steady_clock::now();
+    world_->Step(static_cast<float>(1.0 / kFps), kVelocityIterations, kPositionIterations);
+    *physics_timer_ += std::chrono::steady_clock::now() - start;
+  }
 
   // §4.8 observation, in double from Box2D's floats.
   const b2Vec2 pos = lander_->GetPosition();

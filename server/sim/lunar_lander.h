@@ -13,6 +13,7 @@
 #define LANDER_SIM_LUNAR_LANDER_H_
 
 #include <array>
+#include <chrono>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -62,9 +63,9 @@ class LunarLander {
   const b2World* world() const { return world_.get(); }
   const b2Body* lander_body() const { return lander_; }
   const std::array<b2Body*, 2>& leg_bodies() const { return legs_; }
-  // For the benchmark of the bare physics: the live world, steppable without the env's logic.
-  b2World* mutable_world() { return world_.get(); }
-  b2Body* mutable_lander_body() { return lander_; }
+  // For benchmarks: when set, the time spent inside b2World::Step is added to *accumulator,
+  // which separates the physics floor from the env's own work in the same workload.
+  void set_physics_timer(std::chrono::nanoseconds* accumulator) { physics_timer_ = accumulator; }
 
  private:
   class ContactDetector;
@@ -85,8 +86,8 @@ class LunarLander {
   std::optional<NumpyGenerator> rng_;
   std::unique_ptr<ContactDetector> contact_detector_;
   std::unique_ptr<b2World> world_;
-  b2Body* lander_ = nullptr;        // owned by world_
-  std::array<b2Body*, 2> legs_{};   // legs_[0] is Gymnasium's i = -1 leg; owned by world_
+  b2Body* lander_ = nullptr;       // owned by world_
+  std::array<b2Body*, 2> legs_{};  // legs_[0] is Gymnasium's i = -1 leg; owned by world_
   std::array<bool, 2> ground_contact_{};
   bool game_over_ = false;
   std::optional<double> prev_shaping_;
@@ -95,6 +96,7 @@ class LunarLander {
   int64_t torque_idx_ = 0;
   int elapsed_steps_ = 0;
   EpisodeOutcome last_outcome_ = EpisodeOutcome::kNone;
+  std::chrono::nanoseconds* physics_timer_ = nullptr;
 };
 
 }  // namespace lander

@@ -23,16 +23,17 @@ Status ValidateOptions(const EnvOptions& options) {
                                    "(Gymnasium's default is -10)");
   }
   if (!std::isfinite(options.wind_power)) {
-    return Status::InvalidArgument("wind_power must be a finite number (default 15, advised 0..20)");
+    return Status::InvalidArgument(
+        "wind_power must be a finite number (default 15, advised 0..20)");
   }
   if (!std::isfinite(options.turbulence_power)) {
     return Status::InvalidArgument(
         "turbulence_power must be a finite number (default 1.5, advised 0..2)");
   }
   if (options.max_episode_steps < 1) {
-    return Status::InvalidArgument("max_episode_steps = " +
-                                   std::to_string(options.max_episode_steps) +
-                                   " must be at least 1 (LunarLander-v3 uses 1000)");
+    return Status::InvalidArgument(
+        "max_episode_steps = " + std::to_string(options.max_episode_steps) +
+        " must be at least 1 (LunarLander-v3 uses 1000)");
   }
   return Status::Ok();
 }

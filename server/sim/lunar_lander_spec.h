@@ -20,27 +20,27 @@ struct EnvOptions {
   bool continuous = false;
   double gravity = -10.0;  // must lie strictly inside (-12, 0)
   bool enable_wind = false;
-  double wind_power = 15.0;        // Gymnasium only warns outside [0, 20]; we require finite
-  double turbulence_power = 1.5;   // Gymnasium only warns outside [0, 2]; we require finite
-  int max_episode_steps = 1000;    // TimeLimit; must be >= 1
-  bool render = false;             // simulate engine particles for frames (decoration only)
+  double wind_power = 15.0;       // Gymnasium only warns outside [0, 20]; we require finite
+  double turbulence_power = 1.5;  // Gymnasium only warns outside [0, 2]; we require finite
+  int max_episode_steps = 1000;   // TimeLimit; must be >= 1
+  bool render = false;            // simulate engine particles for frames (decoration only)
 };
 
 // OK, or INVALID_ARGUMENT naming the field, the value and the accepted range.
 Status ValidateOptions(const EnvOptions& options);
 
 inline constexpr int kObservationSize = 8;
-inline constexpr int kNumDiscreteActions = 4;  // 0 noop, 1 left engine, 2 main, 3 right engine
+inline constexpr int kNumDiscreteActions = 4;    // 0 noop, 1 left engine, 2 main, 3 right engine
 inline constexpr int kContinuousActionSize = 2;  // [main, lateral], each in [-1, 1]
 inline constexpr double kRewardThreshold = 200.0;
 
 using Observation = std::array<float, kObservationSize>;
 
 // Declarative v3 observation bounds (observations are never clipped).
-inline constexpr Observation kObservationLow = {-2.5f, -2.5f, -10.f, -10.f, -6.2831855f, -10.f,
-                                                0.f,   0.f};
-inline constexpr Observation kObservationHigh = {2.5f, 2.5f, 10.f, 10.f, 6.2831855f, 10.f,
-                                                 1.f,  1.f};
+inline constexpr Observation kObservationLow = {-2.5f,       -2.5f, -10.f, -10.f,
+                                                -6.2831855f, -10.f, 0.f,   0.f};
+inline constexpr Observation kObservationHigh = {2.5f,       2.5f, 10.f, 10.f,
+                                                 6.2831855f, 10.f, 1.f,  1.f};
 
 // One step's outcome, as Gymnasium's step() returns it (info is always empty).
 struct StepResult {

@@ -46,7 +46,9 @@ class [[nodiscard]] Status {
   Status(StatusCode code, std::string message) : code_(code), message_(std::move(message)) {}
 
   static Status Ok() { return {}; }
-  static Status InvalidArgument(std::string m) { return {StatusCode::kInvalidArgument, std::move(m)}; }
+  static Status InvalidArgument(std::string m) {
+    return {StatusCode::kInvalidArgument, std::move(m)};
+  }
   static Status NotFound(std::string m) { return {StatusCode::kNotFound, std::move(m)}; }
   static Status FailedPrecondition(std::string m) {
     return {StatusCode::kFailedPrecondition, std::move(m)};
@@ -74,9 +76,9 @@ class [[nodiscard]] Status {
 }  // namespace lander
 
 // Returns from the enclosing function if `expr` yields a non-OK Status.
-#define LANDER_RETURN_IF_ERROR(expr)            \
-  do {                                          \
-    ::lander::Status lander_status_ = (expr);   \
+#define LANDER_RETURN_IF_ERROR(expr)                 \
+  do {                                               \
+    ::lander::Status lander_status_ = (expr);        \
     if (!lander_status_.ok()) return lander_status_; \
   } while (0)
 

@@ -52,14 +52,14 @@ struct ResetArgs {
 
 // The results of one Reset or Step, reused across calls to avoid allocation.
 struct VectorStep {
-  std::vector<float> observations;   // num_envs * kObservationSize
-  std::vector<double> rewards;       // num_envs
-  std::vector<uint8_t> terminated;   // num_envs
-  std::vector<uint8_t> truncated;    // num_envs
+  std::vector<float> observations;  // num_envs * kObservationSize
+  std::vector<double> rewards;      // num_envs
+  std::vector<uint8_t> terminated;  // num_envs
+  std::vector<uint8_t> truncated;   // num_envs
   // SAME_STEP only: has_final[i] = 1 where env i finished in this step; then
   // final_observations row i holds its last observation before the reset.
-  std::vector<uint8_t> has_final;           // num_envs
-  std::vector<float> final_observations;    // num_envs * kObservationSize
+  std::vector<uint8_t> has_final;         // num_envs
+  std::vector<float> final_observations;  // num_envs * kObservationSize
 
   void Resize(int num_envs);
   int num_envs() const { return static_cast<int>(rewards.size()); }

@@ -37,7 +37,7 @@ int Replay(const std::string& path, bool as_json) {
   }
   int episodes = 0, terrain_mismatches = 0, wind_mismatches = 0, ends_agree = 0;
   int first_steps_sum = 0, first_steps_n = 0, never_over = 0;
-  double max_reset = 0, max10 = 0, max50 = 0, abs_return_diff_sum = 0;
+  double max_reset = 0, max10 = 0, max50 = 0, max_reward10 = 0, abs_return_diff_sum = 0;
   nlohmann::json out = nlohmann::json::array();
   if (!as_json) {
     std::printf("%-38s %2s %7s %6s %9s %9s %9s %6s %-12s %-12s %9s\n", "case", "ep", "terrain",
@@ -53,6 +53,7 @@ int Replay(const std::string& path, bool as_json) {
       max_reset = std::max(max_reset, r.reset_obs_diff);
       max10 = std::max(max10, r.max_obs_diff_10);
       max50 = std::max(max50, r.max_obs_diff_50);
+      max_reward10 = std::max(max_reward10, r.max_reward_diff_10);
       abs_return_diff_sum += std::fabs(r.our_return - r.ref_return);
       if (r.first_step_over_2e4 > 0) {
         first_steps_sum += r.first_step_over_2e4;
@@ -88,26 +89,30 @@ int Replay(const std::string& path, bool as_json) {
       }
     }
   }
-  const double mean_first = first_steps_n ? static_cast<double>(first_steps_sum) / first_steps_n : 0;
+  const double mean_first =
+      first_steps_n ? static_cast<double>(first_steps_sum) / first_steps_n : 0;
   if (as_json) {
-    nlohmann::json summary = {{"episodes", episodes},
-                              {"terrain_mismatches", terrain_mismatches},
-                              {"wind_mismatches", wind_mismatches},
-                              {"max_reset_obs_diff", max_reset},
-                              {"max_obs_diff_10", max10},
-                              {"max_obs_diff_50", max50},
-                              {"mean_first_step_over_2e-4", mean_first},
-                              {"episodes_never_over_2e-4", never_over},
-                              {"ends_agree", ends_agree},
-                              {"mean_abs_return_diff", abs_return_diff_sum / std::max(episodes, 1)}};
+    nlohmann::json summary = {
+        {"episodes", episodes},
+        {"terrain_mismatches", terrain_mismatches},
+        {"wind_mismatches", wind_mismatches},
+        {"max_reset_obs_diff", max_reset},
+        {"max_obs_diff_10", max10},
+        {"max_obs_diff_50", max50},
+        {"max_reward_diff_10", max_reward10},
+        {"mean_first_step_over_2e-4", mean_first},
+        {"episodes_never_over_2e-4", never_over},
+        {"ends_agree", ends_agree},
+        {"mean_abs_return_diff", abs_return_diff_sum / std::max(episodes, 1)}};
     std::printf("%s\n", nlohmann::json({{"episodes", out}, {"summary", summary}}).dump(1).c_str());
   } else {
     std::printf(
         "\nTOTAL %d episodes: terrain mismatches %d, wind-offset mismatches %d; max obs diff: "
-        "reset %.2e, first 10 steps %.2e, first 50 steps %.2e; first step > 2e-4: mean %.1f "
-        "(%d episodes never); end step and kind agree in %d/%d; mean |return diff| %.2f\n",
-        episodes, terrain_mismatches, wind_mismatches, max_reset, max10, max50, mean_first,
-        never_over, ends_agree, episodes, abs_return_diff_sum / std::max(episodes, 1));
+        "reset %.2e, first 10 steps %.2e, first 50 steps %.2e; max reward diff, first 10 steps "
+        "%.2e; first step > 2e-4: mean %.1f (%d episodes never); end step and kind agree in "
+        "%d/%d; mean |return diff| %.2f\n",
+        episodes, terrain_mismatches, wind_mismatches, max_reset, max10, max50, max_reward10,
+        mean_first, never_over, ends_agree, episodes, abs_return_diff_sum / std::max(episodes, 1));
   }
   return terrain_mismatches + wind_mismatches == 0 ? 0 : 1;
 }
@@ -116,8 +121,9 @@ int Heuristic(const std::string& seeds, bool continuous, bool wind, double gravi
               bool as_json) {
   uint64_t begin = 0, end = 0;
   if (std::sscanf(seeds.c_str(), "%lu:%lu", &begin, &end) != 2 || end <= begin) {
-    std::fprintf(stderr, "lander-sim heuristic: --seeds wants A:B with A < B (B exclusive), "
-                         "e.g. 1000:2000\n");
+    std::fprintf(stderr,
+                 "lander-sim heuristic: --seeds wants A:B with A < B (B exclusive), "
+                 "e.g. 1000:2000\n");
     return 2;
   }
   EnvOptions options;
@@ -145,8 +151,9 @@ int Heuristic(const std::string& seeds, bool continuous, bool wind, double gravi
     std::printf("heuristic %s%s gravity %.2f, seeds %lu..%lu (%d episodes)\n",
                 continuous ? "continuous" : "discrete", wind ? " wind" : "", gravity, begin,
                 end - 1, s.n);
-    std::printf("mean %.2f  std %.2f  median %.2f  p10 %.2f  fraction >= 200: %.3f  mean length %.1f\n",
-                s.mean, s.std, s.median, s.p10, s.frac_ge_200, s.mean_length);
+    std::printf(
+        "mean %.2f  std %.2f  median %.2f  p10 %.2f  fraction >= 200: %.3f  mean length %.1f\n",
+        s.mean, s.std, s.median, s.p10, s.frac_ge_200, s.mean_length);
   }
   return 0;
 }
@@ -184,7 +191,8 @@ int main(int argc, char** argv) {
   double gravity = -10.0;
   int threads = static_cast<int>(std::thread::hardware_concurrency());
   auto* heuristic = app.add_subcommand("heuristic", "Heuristic controller over a seed range");
-  heuristic->add_option("--seeds", seeds, "A:B, one episode per seed in [A, B)")->capture_default_str();
+  heuristic->add_option("--seeds", seeds, "A:B, one episode per seed in [A, B)")
+      ->capture_default_str();
   heuristic->add_flag("--continuous", continuous, "LunarLanderContinuous-v3");
   heuristic->add_flag("--wind", wind, "enable_wind (wind_power 15, turbulence_power 1.5)");
   heuristic->add_option("--gravity", gravity, "Gravity, in (-12, 0)")->capture_default_str();

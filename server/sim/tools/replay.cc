@@ -16,7 +16,9 @@ namespace {
 using nlohmann::json;
 
 // The recorder wrote floats with Python's repr as strings, so strtod round-trips them exactly.
-double Num(const json& v) { return v.is_string() ? std::stod(v.get<std::string>()) : v.get<double>(); }
+double Num(const json& v) {
+  return v.is_string() ? std::stod(v.get<std::string>()) : v.get<double>();
+}
 
 EnvOptions ParseOptions(const json& o) {
   EnvOptions options;
@@ -43,7 +45,8 @@ EpisodeReplay ReplayEpisode(LunarLander& env, const json& episode, std::optional
   const json& terrain = episode["terrain_y"];
   r.terrain_match = terrain.size() == env.terrain_y().size();
   for (size_t i = 0; i < terrain.size() && i < env.terrain_y().size(); ++i) {
-    r.terrain_max_diff = std::max(r.terrain_max_diff, std::fabs(env.terrain_y()[i] - Num(terrain[i])));
+    r.terrain_max_diff =
+        std::max(r.terrain_max_diff, std::fabs(env.terrain_y()[i] - Num(terrain[i])));
   }
   r.terrain_match = r.terrain_match && r.terrain_max_diff <= 1e-9;
   if (episode.contains("wind_idx_after_reset")) {
