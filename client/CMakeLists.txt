@@ -1,0 +1,22 @@
+# The C++ client: RemoteVectorEnv over a Session stream, unary helpers, health checks, and the
+# lander-client command line (spec, health, play, bench).
+
+add_subdirectory(proto)  # lander_health_proto
+
+add_library(lander_client
+  channel.cc
+  lander_client.cc
+  remote_vector_env.cc
+  session.cc
+  wire.cc
+)
+target_include_directories(lander_client PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lander_client PUBLIC lander_sim lander_proto lander_health_proto gRPC::grpc++)
+
+add_executable(lander-client
+  tools/lander_client_main.cc
+  tools/bench.cc
+  tools/play.cc
+)
+target_link_libraries(lander-client PRIVATE lander_client CLI11::CLI11 nlohmann_json::nlohmann_json)
+install(TARGETS lander-client RUNTIME DESTINATION bin)

@@ -1,0 +1,52 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// Channels to lander-server. Every call made on a channel from CreateLanderChannel carries the
+// client's identity in the `x-lander-client-id` metadata (the server keys quotas and vector
+// ownership on it; without it the server falls back to the peer address, which changes with
+// every connection).
+//
+// Scale-out: with `round_robin` set and a target whose name resolves to every replica (e.g.
+// "dns:///lander-server:50051" behind a headless service), each new call picks the next ready
+// replica. A Session stream is one call, so a RemoteVectorEnv is pinned to one replica for its
+// life and several of them spread across the replicas.
+//
+// Thread-safety: channels are thread-safe; CreateLanderChannel may be called from any thread.
+
+#ifndef LANDER_CLIENT_CHANNEL_H_
+#define LANDER_CLIENT_CHANNEL_H_
+
+#include <grpcpp/channel.h>
+
+#include <memory>
+#include <string>
+
+namespace lander {
+
+inline constexpr char kClientIdMetadataKey[] = "x-lander-client-id";
+inline constexpr char kDefaultServerAddress[] = "127.0.0.1:50051";
+
+struct ChannelConfig {
+  // A gRPC target: "host:port", "dns:///name:port", "unix:///path", "ipv4:a:p,b:p".
+  std::string target = kDefaultServerAddress;
+  // Sent as x-lander-client-id on every call. Empty: no metadata (the server uses the peer).
+  std::string client_id;
+  // Spread calls (and so sessions) over every address the target resolves to, instead of
+  // gRPC's default pick_first, which sends everything to the first reachable one.
+  bool round_robin = false;
+  // HTTP/2 keepalive pings; 0 = off (gRPC's client default). When on, the server must permit
+  // pings at this rate or it answers GOAWAY "too_many_pings".
+  int keepalive_ms = 0;
+  // Channels with different values never share a TCP connection. Several connections let
+  // several sessions of one process use several server-side I/O threads.
+  int connection_index = 0;
+};
+
+// Never fails: a bad target gives a channel whose calls fail with UNAVAILABLE.
+std::shared_ptr<grpc::Channel> CreateLanderChannel(const ChannelConfig& config);
+
+// "<hostname>-<pid>": distinct per process, stable for its life.
+std::string DefaultClientId();
+
+}  // namespace lander
+
+#endif  // LANDER_CLIENT_CHANNEL_H_

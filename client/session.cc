@@ -1,0 +1,91 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+
+#include "client/session.h"
+
+#include <string>
+
+#include "client/wire.h"
+
+namespace lander {
+
+Session::Session(const std::shared_ptr<grpc::Channel>& channel)
+    : stub_(v1::LanderService::NewStub(channel)) {
+  // The initial metadata rides on the first request instead of costing a separate write.
+  context_.set_initial_metadata_corked(true);
+  stream_ = stub_->Session(&context_);
+}
+
+std::unique_ptr<Session> Session::Open(const std::shared_ptr<grpc::Channel>& channel) {
+  return std::unique_ptr<Session>(new Session(channel));
+}
+
+Session::~Session() { (void)Finish(); }
+
+Status Session::Send(const v1::SessionRequest& request, bool last_of_burst) {
+  if (!broken_.ok()) return broken_;
+  if (writes_done_) {
+    return Status::FailedPrecondition("session stream is already half-closed; open a new one");
+  }
+  grpc::WriteOptions options;
+  if (!last_of_burst) options.set_buffer_hint();
+  if (!stream_->Write(request, options)) return Break("sending a request");
+  ++pending_;
+  return Status::Ok();
+}
+
+Status Session::Receive(v1::SessionResponse* response) {
+  if (!broken_.ok()) return broken_;
+  if (pending_ == 0) {
+    return Status::FailedPrecondition("Receive called with no request pending on the session");
+  }
+  if (!stream_->Read(response)) return Break("waiting for a reply");
+  --pending_;
+  switch (response->response_case()) {
+    case v1::SessionResponse::kError:
+      return wire::FromProto(response->error());
+    case v1::SessionResponse::RESPONSE_NOT_SET:
+      return Status::Internal("server sent an empty SessionResponse");
+    default:
+      return Status::Ok();
+  }
+}
+
+Status Session::Break(const char* during) {
+  // A failed Read or Write means the call is over; Finish returns at once with its status.
+  const int unanswered = pending_;
+  const grpc::Status status = stream_->Finish();
+  finished_ = true;
+  pending_ = 0;
+  std::string what = "session stream to " + context_.peer() + " ended while " + during + " (" +
+                     std::to_string(unanswered) + " request(s) unanswered)";
+  const auto code = status.error_code();
+  if (code == grpc::StatusCode::OK || code == grpc::StatusCode::CANCELLED ||
+      code == grpc::StatusCode::UNAVAILABLE) {
+    broken_ = Status::Unavailable(
+        what + ": " +
+        (status.error_message().empty() ? "server closed it" : status.error_message()) +
+        "; the session's envs are gone, make new ones (on a live server)");
+  } else {
+    broken_ = Status(static_cast<StatusCode>(code), what + ": " + status.error_message());
+  }
+  return broken_;
+}
+
+Status Session::Finish() {
+  if (finished_) return broken_;
+  finished_ = true;
+  if (!writes_done_) {
+    writes_done_ = true;
+    stream_->WritesDone();
+  }
+  // Replies still in flight must be read before the final status can arrive.
+  v1::SessionResponse discard;
+  while (stream_->Read(&discard)) {
+  }
+  pending_ = 0;
+  const grpc::Status status = stream_->Finish();
+  if (!status.ok()) broken_ = wire::FromGrpc(status);
+  return broken_;
+}
+
+}  // namespace lander

@@ -1,0 +1,486 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+
+#include "client/tools/bench.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <latch>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <span>
+#include <thread>
+#include <vector>
+
+#include "client/lander_client.h"
+#include "client/remote_vector_env.h"
+#include "client/session.h"
+#include "server/sim/local_vector_env.h"
+#include "server/sim/worker_pool.h"
+
+namespace lander {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string Fmt(const char* format, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), format, value);
+  return buffer;
+}
+
+// A cheap deterministic action stream (xorshift64*), so remote and in-process runs step the
+// same kind of episodes and action generation costs next to nothing.
+class ActionSource {
+ public:
+  ActionSource(uint64_t seed, int num_envs, bool continuous)
+      : state_(seed * 0x9E3779B97F4A7C15ull + 1),
+        continuous_(continuous),
+        discrete_(continuous ? 0 : num_envs),
+        floats_(continuous ? num_envs * kContinuousActionSize : 0) {}
+
+  void Next() {
+    for (int32_t& a : discrete_) a = static_cast<int32_t>(Draw() >> 62);
+    for (float& a : floats_) a = static_cast<float>(Draw() >> 40) / 8388608.0f - 1.0f;
+  }
+  bool continuous() const { return continuous_; }
+  std::span<const int32_t> discrete() const { return discrete_; }
+  std::span<const float> floats() const { return floats_; }
+
+ private:
+  uint64_t Draw() {
+    state_ ^= state_ >> 12;
+    state_ ^= state_ << 25;
+    state_ ^= state_ >> 27;
+    return state_ * 0x2545F4914F6CDD1Dull;
+  }
+
+  uint64_t state_;
+  bool continuous_;
+  std::vector<int32_t> discrete_;
+  std::vector<float> floats_;
+};
+
+Status StepOnce(VectorEnv* env, ActionSource* actions, VectorStep* out) {
+  actions->Next();
+  return actions->continuous() ? env->StepContinuous(actions->floats(), out)
+                               : env->StepDiscrete(actions->discrete(), out);
+}
+
+struct Percentiles {
+  size_t n = 0;
+  double p50 = 0, p90 = 0, p99 = 0, mean = 0;
+};
+
+Percentiles Summarize(std::vector<double> micros) {
+  Percentiles p;
+  p.n = micros.size();
+  if (micros.empty()) return p;
+  std::sort(micros.begin(), micros.end());
+  auto rank = [&](double q) {
+    const size_t i = static_cast<size_t>(std::ceil(q * static_cast<double>(p.n)));
+    return micros[std::clamp<size_t>(i, 1, p.n) - 1];
+  };
+  p.p50 = rank(0.50);
+  p.p90 = rank(0.90);
+  p.p99 = rank(0.99);
+  for (double m : micros) p.mean += m / static_cast<double>(p.n);
+  return p;
+}
+
+// Times `step` call by call: warm-up first, then for `seconds`.
+template <typename StepFn>
+Status TimeCalls(const BenchOptions& options, StepFn step, Percentiles* out) {
+  const Clock::time_point warm = Clock::now();
+  while (SecondsSince(warm) < options.warmup_seconds) LANDER_RETURN_IF_ERROR(step());
+  std::vector<double> micros;
+  micros.reserve(200000);
+  const Clock::time_point start = Clock::now();
+  while (SecondsSince(start) < options.seconds) {
+    const Clock::time_point t0 = Clock::now();
+    LANDER_RETURN_IF_ERROR(step());
+    micros.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  }
+  *out = Summarize(std::move(micros));
+  return Status::Ok();
+}
+
+VectorEnvSpec BenchSpec(const BenchOptions& options, int num_envs) {
+  VectorEnvSpec spec;
+  spec.options.continuous = options.continuous;
+  spec.num_envs = num_envs;
+  spec.autoreset = AutoresetMode::kNextStep;
+  return spec;
+}
+
+// One session's (or one in-process caller's) loop in a throughput cell. Start makes and
+// resets the env; a phase runs BeginPhase, Iterate (each steps every env of the vector once)
+// until told to stop, then EndPhase.
+class Runner {
+ public:
+  virtual ~Runner() = default;
+  virtual Status Start() = 0;
+  virtual Status BeginPhase(int depth) { return Status::Ok(); }
+  virtual Status Iterate() = 0;
+  virtual Status EndPhase() { return Status::Ok(); }
+};
+
+class LocalRunner final : public Runner {
+ public:
+  LocalRunner(const VectorEnvSpec& spec, WorkerPool* pool, uint64_t seed)
+      : spec_(spec),
+        pool_(pool),
+        seed_(seed),
+        actions_(seed, spec.num_envs, spec.options.continuous) {}
+
+  Status Start() override {
+    LANDER_RETURN_IF_ERROR(LocalVectorEnv::Create(spec_, pool_, &env_));
+    ResetArgs reset;
+    reset.seed = seed_;
+    return env_->Reset(reset, &step_);
+  }
+  Status Iterate() override { return StepOnce(env_.get(), &actions_, &step_); }
+
+ private:
+  VectorEnvSpec spec_;
+  WorkerPool* pool_;
+  uint64_t seed_;
+  ActionSource actions_;
+  std::unique_ptr<LocalVectorEnv> env_;
+  VectorStep step_;
+};
+
+// In a phase of depth d > 1, d steps are kept in flight: each iteration receives the oldest
+// reply and sends the next request. The actions do not depend on the observations, which is
+// what makes this legal here (an RL loop can do the same across several vectors).
+class RemoteRunner final : public Runner {
+ public:
+  RemoteRunner(std::shared_ptr<grpc::Channel> channel, const VectorEnvSpec& spec, uint64_t seed)
+      : channel_(std::move(channel)),
+        spec_(spec),
+        seed_(seed),
+        actions_(seed, spec.num_envs, spec.options.continuous) {}
+
+  Status Start() override {
+    LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel_, spec_, &env_));
+    ResetArgs reset;
+    reset.seed = seed_;
+    return env_->Reset(reset, &step_);
+  }
+
+  Status BeginPhase(int depth) override {
+    depth_ = std::max(depth, 1);
+    if (depth_ == 1) return Status::Ok();
+    for (int i = 0; i < depth_; ++i)
+      LANDER_RETURN_IF_ERROR(Send(/*last_of_burst=*/i + 1 == depth_));
+    return Status::Ok();
+  }
+
+  Status Iterate() override {
+    if (depth_ == 1) return StepOnce(env_.get(), &actions_, &step_);
+    LANDER_RETURN_IF_ERROR(env_->Receive(&step_));
+    return Send(/*last_of_burst=*/true);
+  }
+
+  Status EndPhase() override {
+    while (env_->pending() > 0) LANDER_RETURN_IF_ERROR(env_->Receive(&step_));
+    return Status::Ok();
+  }
+
+ private:
+  Status Send(bool last_of_burst) {
+    actions_.Next();
+    return actions_.continuous() ? env_->SendStepContinuous(actions_.floats(), last_of_burst)
+                                 : env_->SendStepDiscrete(actions_.discrete(), last_of_burst);
+  }
+
+  std::shared_ptr<grpc::Channel> channel_;
+  VectorEnvSpec spec_;
+  uint64_t seed_;
+  int depth_ = 1;
+  ActionSource actions_;
+  std::unique_ptr<RemoteVectorEnv> env_;
+  VectorStep step_;
+};
+
+// Runs `fn(i)` for every runner on a thread of its own and returns the first error.
+template <typename Fn>
+Status OnThreads(int n, Fn fn) {
+  std::vector<Status> status(n);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < n; ++i) threads.emplace_back([&, i] { status[i] = fn(i); });
+  for (std::thread& t : threads) t.join();
+  for (const Status& s : status) LANDER_RETURN_IF_ERROR(s);
+  return Status::Ok();
+}
+
+// Starts the runners (one thread each) and steps them for the warm-up time.
+Status StartRunners(const BenchOptions& options,
+                    const std::vector<std::unique_ptr<Runner>>& runners) {
+  return OnThreads(static_cast<int>(runners.size()), [&](int i) -> Status {
+    LANDER_RETURN_IF_ERROR(runners[i]->Start());
+    LANDER_RETURN_IF_ERROR(runners[i]->BeginPhase(1));
+    const Clock::time_point warm = Clock::now();
+    while (SecondsSince(warm) < options.warmup_seconds)
+      LANDER_RETURN_IF_ERROR(runners[i]->Iterate());
+    return runners[i]->EndPhase();
+  });
+}
+
+// One timed phase: every runner steps on its own thread for `seconds`, all starting together.
+// Returns env steps per second summed over the runners.
+Status MeasurePhase(const std::vector<std::unique_ptr<Runner>>& runners, int batch, int depth,
+                    double seconds, double* env_steps_per_s) {
+  const int n = static_cast<int>(runners.size());
+  std::vector<double> rates(n, 0.0);
+  std::atomic<bool> stop{false};
+  std::latch ready(n + 1);
+  std::thread timer([&] {
+    ready.arrive_and_wait();
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+    stop.store(true);
+  });
+  Status status = OnThreads(n, [&](int i) -> Status {
+    Status begun = runners[i]->BeginPhase(depth);
+    ready.arrive_and_wait();
+    LANDER_RETURN_IF_ERROR(begun);
+    const Clock::time_point start = Clock::now();
+    int64_t iterations = 0;
+    while (!stop.load(std::memory_order_relaxed)) {
+      LANDER_RETURN_IF_ERROR(runners[i]->Iterate());
+      ++iterations;
+    }
+    rates[i] = static_cast<double>(iterations) * batch / SecondsSince(start);
+    return runners[i]->EndPhase();
+  });
+  timer.join();
+  LANDER_RETURN_IF_ERROR(status);
+  *env_steps_per_s = 0.0;
+  for (double r : rates) *env_steps_per_s += r;
+  return Status::Ok();
+}
+
+struct ThroughputRow {
+  int sessions = 0;
+  int batch = 0;
+  double remote = 0.0;
+  std::optional<double> pipelined;
+  double local = 0.0;
+};
+
+}  // namespace
+
+Status RunBench(const BenchOptions& options, std::ostream& out) {
+  const int workers = options.workers > 0
+                          ? options.workers
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const bool with_pipeline = options.pipeline > 1;
+
+  std::shared_ptr<grpc::Channel> channel = CreateLanderChannel(options.channel);
+  LanderClient client(channel, std::chrono::seconds(5));
+  v1::Spec server_spec;
+  LANDER_RETURN_IF_ERROR(client.GetSpec(&server_spec));
+  out << "lander-client bench: server " << options.channel.target << " (lander-server "
+      << server_spec.server_version() << "), " << std::thread::hardware_concurrency()
+      << " cores, in-process physics threads " << workers << " (run the server with --workers "
+      << workers << "), " << options.seconds << " s per cell, "
+      << (options.continuous ? "continuous" : "discrete") << " random actions\n\n";
+
+  // (a) Single-env round trips.
+  Percentiles session_rt, unary_rt, local_rt;
+  {
+    VectorStep step;
+    ActionSource actions(1, 1, options.continuous);
+    std::unique_ptr<RemoteVectorEnv> env;
+    LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel, BenchSpec(options, 1), &env));
+    ResetArgs reset;
+    reset.seed = 1;
+    LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
+    LANDER_RETURN_IF_ERROR(TimeCalls(
+        options, [&] { return StepOnce(env.get(), &actions, &step); }, &session_rt));
+    LANDER_RETURN_IF_ERROR(env->Close());
+  }
+  {
+    VectorStep step;
+    ActionSource actions(1, 1, options.continuous);
+    VectorHandle vector;
+    LANDER_RETURN_IF_ERROR(client.Make(BenchSpec(options, 1), &vector));
+    ResetArgs reset;
+    reset.seed = 1;
+    LANDER_RETURN_IF_ERROR(client.Reset(vector, reset, &step));
+    LANDER_RETURN_IF_ERROR(TimeCalls(
+        options,
+        [&] {
+          actions.Next();
+          return actions.continuous() ? client.StepContinuous(vector, actions.floats(), &step)
+                                      : client.StepDiscrete(vector, actions.discrete(), &step);
+        },
+        &unary_rt));
+    LANDER_RETURN_IF_ERROR(client.Close(vector));
+  }
+  {
+    VectorStep step;
+    ActionSource actions(1, 1, options.continuous);
+    std::unique_ptr<LocalVectorEnv> env;
+    LANDER_RETURN_IF_ERROR(LocalVectorEnv::Create(BenchSpec(options, 1), nullptr, &env));
+    ResetArgs reset;
+    reset.seed = 1;
+    LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
+    LANDER_RETURN_IF_ERROR(TimeCalls(
+        options, [&] { return StepOnce(env.get(), &actions, &step); }, &local_rt));
+  }
+  // The wire alone: GetSpec touches no env and no physics thread.
+  Percentiles session_spec_rt, unary_spec_rt;
+  {
+    std::unique_ptr<Session> session = Session::Open(channel);
+    v1::SessionRequest request;
+    request.mutable_get_spec();
+    v1::SessionResponse response;
+    LANDER_RETURN_IF_ERROR(TimeCalls(
+        options,
+        [&] {
+          LANDER_RETURN_IF_ERROR(session->Send(request));
+          return session->Receive(&response);
+        },
+        &session_spec_rt));
+    LANDER_RETURN_IF_ERROR(session->Finish());
+    v1::Spec spec;
+    LANDER_RETURN_IF_ERROR(TimeCalls(
+        options, [&] { return client.GetSpec(&spec); }, &unary_spec_rt));
+  }
+  out << "(a) single-env step, round trip in microseconds\n";
+  out << "    path                          calls     p50      p90      p99     mean\n";
+  auto latency_line = [&](const char* name, const Percentiles& p) {
+    char line[160];
+    std::snprintf(line, sizeof(line), "    %-26s %8zu %7.1f  %7.1f  %7.1f  %7.1f\n", name, p.n,
+                  p.p50, p.p90, p.p99, p.mean);
+    out << line;
+  };
+  latency_line("session stream", session_rt);
+  latency_line("unary Step", unary_rt);
+  latency_line("in-process (physics only)", local_rt);
+  latency_line("session GetSpec (no env)", session_spec_rt);
+  latency_line("unary GetSpec (no env)", unary_spec_rt);
+  out << "\n";
+
+  // (b) and (c) Throughput, remote and in-process.
+  WorkerPool pool(workers);
+  std::vector<ThroughputRow> rows;
+  out << "(b, c) env steps per second, random actions, autoreset NEXT_STEP\n";
+  out << "    sessions  batch       remote";
+  if (with_pipeline) out << "  remote pipelined x" << options.pipeline;
+  out << "   in-process   remote/in-process";
+  if (with_pipeline) out << "  pipelined/in-process";
+  out << "\n";
+  for (int sessions : options.sessions) {
+    for (int batch : options.batches) {
+      ThroughputRow row;
+      row.sessions = sessions;
+      row.batch = batch;
+      const VectorEnvSpec spec = BenchSpec(options, batch);
+      std::vector<std::unique_ptr<Runner>> remote, local;
+      for (int i = 0; i < sessions; ++i) {
+        ChannelConfig config = options.channel;
+        config.connection_index = i + 1;  // a connection per session, as separate actors have
+        remote.push_back(
+            std::make_unique<RemoteRunner>(CreateLanderChannel(config), spec, 1000 * (i + 1)));
+        local.push_back(std::make_unique<LocalRunner>(spec, &pool, 1000 * (i + 1)));
+      }
+      LANDER_RETURN_IF_ERROR(StartRunners(options, remote));
+      LANDER_RETURN_IF_ERROR(StartRunners(options, local));
+      // Short phases in turn, so that load from elsewhere on the machine hits all columns alike.
+      const double phase_seconds = options.seconds / options.rounds;
+      double pipelined_sum = 0.0;
+      for (int round = 0; round < options.rounds; ++round) {
+        double rate = 0.0;
+        LANDER_RETURN_IF_ERROR(MeasurePhase(remote, batch, 1, phase_seconds, &rate));
+        row.remote += rate / options.rounds;
+        if (with_pipeline) {
+          LANDER_RETURN_IF_ERROR(
+              MeasurePhase(remote, batch, options.pipeline, phase_seconds, &rate));
+          pipelined_sum += rate / options.rounds;
+        }
+        LANDER_RETURN_IF_ERROR(MeasurePhase(local, batch, 1, phase_seconds, &rate));
+        row.local += rate / options.rounds;
+      }
+      if (with_pipeline) row.pipelined = pipelined_sum;
+      remote.clear();  // closes the sessions before the next cell
+      char line[200];
+      int len =
+          std::snprintf(line, sizeof(line), "    %8d  %5d  %11.0f", sessions, batch, row.remote);
+      if (with_pipeline) {
+        len += std::snprintf(line + len, sizeof(line) - len, "  %20.0f", *row.pipelined);
+      }
+      len += std::snprintf(line + len, sizeof(line) - len, "  %11.0f  %18.2f", row.local,
+                           row.remote / row.local);
+      if (with_pipeline) {
+        std::snprintf(line + len, sizeof(line) - len, "  %20.2f", *row.pipelined / row.local);
+      }
+      out << line << "\n" << std::flush;
+      rows.push_back(row);
+    }
+  }
+
+  // The targets, checked against the figures just measured.
+  out << "\ntargets (2-core machine):\n";
+  out << "    session round trip p50 <= 60 us: " << Fmt("%.1f", session_rt.p50)
+      << (session_rt.p50 <= 60.0 ? "  met" : "  MISSED") << "\n";
+  out << "    unary round trip p50 <= 120 us:  " << Fmt("%.1f", unary_rt.p50)
+      << (unary_rt.p50 <= 120.0 ? "  met" : "  MISSED") << "\n";
+  for (const ThroughputRow& row : rows) {
+    if (row.batch != 64) continue;
+    const double ratio = row.remote / row.local;
+    out << "    batch 64, " << row.sessions
+        << " session(s), remote/in-process >= 0.85: " << Fmt("%.2f", ratio)
+        << (ratio >= 0.85 ? "  met" : "  MISSED");
+    if (row.pipelined.has_value()) {
+      out << " (pipelined " << Fmt("%.2f", *row.pipelined / row.local) << ")";
+    }
+    out << "\n";
+  }
+
+  if (!options.json_path.empty()) {
+    nlohmann::json json;
+    json["server"] = options.channel.target;
+    json["server_version"] = server_spec.server_version();
+    json["cores"] = std::thread::hardware_concurrency();
+    json["workers"] = workers;
+    json["seconds_per_cell"] = options.seconds;
+    json["pipeline"] = options.pipeline;
+    auto latency_json = [](const Percentiles& p) {
+      return nlohmann::json{{"calls", p.n},
+                            {"p50_us", p.p50},
+                            {"p90_us", p.p90},
+                            {"p99_us", p.p99},
+                            {"mean_us", p.mean}};
+    };
+    json["latency"] = {{"session", latency_json(session_rt)},
+                       {"unary", latency_json(unary_rt)},
+                       {"in_process", latency_json(local_rt)}};
+    for (const ThroughputRow& row : rows) {
+      nlohmann::json r = {{"sessions", row.sessions},
+                          {"batch", row.batch},
+                          {"remote_env_steps_per_s", row.remote},
+                          {"in_process_env_steps_per_s", row.local},
+                          {"ratio", row.remote / row.local}};
+      if (row.pipelined.has_value()) {
+        r["remote_pipelined_env_steps_per_s"] = *row.pipelined;
+        r["pipelined_ratio"] = *row.pipelined / row.local;
+      }
+      json["throughput"].push_back(r);
+    }
+    std::ofstream file(options.json_path);
+    file << json.dump(2) << "\n";
+    if (!file) return Status::Internal("cannot write " + options.json_path);
+  }
+  return Status::Ok();
+}
+
+}  // namespace lander

@@ -1,0 +1,149 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// lander-client: smoke tests, play and benchmarks against a lander-server.
+//   lander-client [--server HOST:PORT] spec | health | play ... | bench ...
+
+#include <google/protobuf/util/json_util.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdint>
+#include <iostream>
+#include <optional>
+#include <string>
+
+#include "client/channel.h"
+#include "client/lander_client.h"
+#include "client/tools/bench.h"
+#include "client/tools/play.h"
+
+namespace {
+
+int Fail(const std::string& what, const lander::Status& status) {
+  std::cerr << "lander-client " << what << ": " << status.ToString() << "\n";
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"lander-client: talk to a lander-server (LunarLander-v3 over gRPC)"};
+  app.require_subcommand(1);
+  lander::ChannelConfig channel_config;
+  app.add_option("--server", channel_config.target,
+                 "gRPC target: HOST:PORT, dns:///NAME:PORT (with --round-robin for replicas), "
+                 "unix:///PATH")
+      ->capture_default_str();
+  app.add_option("--client-id", channel_config.client_id,
+                 "Sent as x-lander-client-id (quotas, vector ownership); default HOSTNAME-PID");
+  app.add_flag("--round-robin", channel_config.round_robin,
+               "Spread sessions over every address the target resolves to");
+  app.add_option("--keepalive-ms", channel_config.keepalive_ms,
+                 "HTTP/2 keepalive ping interval; 0 = off")
+      ->capture_default_str();
+  int timeout_ms = 10000;
+  app.add_option("--timeout-ms", timeout_ms, "Deadline of each unary call")->capture_default_str();
+
+  CLI::App* spec_cmd = app.add_subcommand("spec", "Print the server's Spec as JSON");
+
+  CLI::App* health_cmd = app.add_subcommand(
+      "health", "Exit 0 iff the gRPC health service reports SERVING, 1 otherwise");
+  std::string health_service;
+  int health_timeout_ms = 2000;
+  health_cmd->add_option("--service", health_service,
+                         "Service to ask about; empty = the server as a whole");
+  health_cmd->add_option("--timeout-ms", health_timeout_ms, "Deadline of the check")
+      ->capture_default_str();
+
+  CLI::App* play_cmd =
+      app.add_subcommand("play", "Play episodes on one remote env and print their returns");
+  lander::PlayOptions play;
+  std::optional<uint64_t> play_seed;
+  play_cmd->add_option("--policy", play.policy, "heuristic (Gymnasium's controller) or random")
+      ->check(CLI::IsMember({"heuristic", "random"}))
+      ->capture_default_str();
+  play_cmd->add_option("--episodes", play.episodes, "Episodes to play")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  play_cmd->add_flag("--continuous", play.continuous, "LunarLanderContinuous-v3");
+  play_cmd->add_flag("--wind", play.wind, "enable_wind=True (default wind and turbulence)");
+  play_cmd->add_option("--seed", play_seed,
+                       "Episode k (from 0) is reset with seed S + k; default: fresh entropy");
+
+  CLI::App* bench_cmd = app.add_subcommand(
+      "bench", "Round trips and env steps per second, remote vs in-process, as a table");
+  lander::BenchOptions bench;
+  bench_cmd->add_option("--seconds", bench.seconds, "Measured time per column of a table cell")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  bench_cmd
+      ->add_option("--rounds", bench.rounds,
+                   "Columns of a cell are measured in turns, this many slices each")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  bench_cmd->add_option("--warmup-seconds", bench.warmup_seconds, "Unmeasured time per cell")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  bench_cmd
+      ->add_option("--workers", bench.workers,
+                   "In-process physics threads; match the server's --workers (0 = cores)")
+      ->capture_default_str();
+  bench_cmd->add_option("--batches", bench.batches, "Envs per vector, one row each")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  bench_cmd->add_option("--sessions", bench.sessions, "Concurrent sessions, one row group each")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  bench_cmd
+      ->add_option("--pipeline", bench.pipeline,
+                   "Steps in flight per session for the pipelined column (<= 1: no column)")
+      ->capture_default_str();
+  bench_cmd->add_flag("--continuous", bench.continuous, "Step continuous envs");
+  bench_cmd->add_option("--json", bench.json_path, "Also write the figures to this file");
+
+  CLI11_PARSE(app, argc, argv);
+  if (channel_config.client_id.empty()) channel_config.client_id = lander::DefaultClientId();
+  const auto channel = lander::CreateLanderChannel(channel_config);
+  lander::LanderClient client(channel, std::chrono::milliseconds(timeout_ms));
+
+  if (spec_cmd->parsed()) {
+    lander::v1::Spec spec;
+    if (lander::Status s = client.GetSpec(&spec); !s.ok()) return Fail("spec", s);
+    google::protobuf::util::JsonPrintOptions json;
+    json.add_whitespace = true;
+    json.always_print_primitive_fields = true;
+    json.preserve_proto_field_names = true;
+    std::string text;
+    (void)google::protobuf::util::MessageToJsonString(spec, &text, json);
+    std::cout << text;
+    return 0;
+  }
+  if (health_cmd->parsed()) {
+    lander::ServingStatus serving = lander::ServingStatus::kUnknown;
+    lander::Status s =
+        client.CheckHealth(health_service, std::chrono::milliseconds(health_timeout_ms), &serving);
+    if (!s.ok()) return Fail("health", s);
+    std::cout << lander::ServingStatusName(serving) << "\n";
+    if (serving != lander::ServingStatus::kServing) {
+      std::cerr << "lander-client health: " << channel_config.target << " is "
+                << lander::ServingStatusName(serving) << "\n";
+      return 1;
+    }
+    return 0;
+  }
+  if (play_cmd->parsed()) {
+    play.seed = play_seed;
+    if (lander::Status s = lander::RunPlay(channel, play, std::cout); !s.ok()) {
+      return Fail("play", s);
+    }
+    return 0;
+  }
+  if (bench_cmd->parsed()) {
+    bench.channel = channel_config;
+    if (lander::Status s = lander::RunBench(bench, std::cout); !s.ok()) return Fail("bench", s);
+    return 0;
+  }
+  return 0;
+}

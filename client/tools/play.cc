@@ -1,0 +1,100 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+
+#include "client/tools/play.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "client/remote_vector_env.h"
+#include "server/sim/heuristic.h"
+
+namespace lander {
+namespace {
+
+std::string Format(const char* format, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), format, value);
+  return buffer;
+}
+
+}  // namespace
+
+Status RunPlay(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions& options,
+               std::ostream& out) {
+  if (options.policy != "heuristic" && options.policy != "random") {
+    return Status::InvalidArgument("unknown policy '" + options.policy +
+                                   "'; use heuristic or random");
+  }
+  if (options.episodes < 1) return Status::InvalidArgument("--episodes must be >= 1");
+  VectorEnvSpec spec;
+  spec.options.continuous = options.continuous;
+  spec.options.enable_wind = options.wind;
+  spec.num_envs = 1;
+  // Episodes are reset explicitly, each with its own seed.
+  spec.autoreset = AutoresetMode::kDisabled;
+  std::unique_ptr<RemoteVectorEnv> env;
+  LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel, spec, &env));
+
+  std::mt19937_64 rng(options.seed.has_value() ? *options.seed : std::random_device{}());
+  std::uniform_int_distribution<int32_t> discrete(0, kNumDiscreteActions - 1);
+  std::uniform_real_distribution<float> continuous(-1.0f, 1.0f);
+  std::vector<double> returns;
+  std::vector<int> lengths;
+  VectorStep step;
+  for (int episode = 0; episode < options.episodes; ++episode) {
+    ResetArgs reset;
+    if (options.seed.has_value()) reset.seed = *options.seed + static_cast<uint64_t>(episode);
+    LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
+    double total = 0.0;
+    int length = 0;
+    bool done = false;
+    while (!done) {
+      Observation obs;
+      std::copy_n(step.observations.begin(), kObservationSize, obs.begin());
+      if (options.continuous) {
+        std::array<float, kContinuousActionSize> action;
+        if (options.policy == "heuristic") {
+          const std::array<double, 2> a = HeuristicContinuousAction(obs);
+          action = {static_cast<float>(a[0]), static_cast<float>(a[1])};
+        } else {
+          action = {continuous(rng), continuous(rng)};
+        }
+        LANDER_RETURN_IF_ERROR(env->StepContinuous(action, &step));
+      } else {
+        const std::array<int32_t, 1> action = {
+            options.policy == "heuristic" ? HeuristicDiscreteAction(obs) : discrete(rng)};
+        LANDER_RETURN_IF_ERROR(env->StepDiscrete(action, &step));
+      }
+      total += step.rewards[0];
+      ++length;
+      done = step.terminated[0] != 0 || step.truncated[0] != 0;
+    }
+    returns.push_back(total);
+    lengths.push_back(length);
+    out << "Test Episode " << episode + 1 << ", Total Reward: " << Format("%.1f", total)
+        << std::endl;
+  }
+
+  const double n = static_cast<double>(returns.size());
+  double mean = 0.0;
+  for (double r : returns) mean += r / n;
+  double var = 0.0;
+  for (double r : returns) var += (r - mean) * (r - mean) / n;
+  double mean_length = 0.0;
+  for (int l : lengths) mean_length += l / n;
+  const auto solved =
+      std::count_if(returns.begin(), returns.end(), [](double r) { return r >= kRewardThreshold; });
+  out << "Summary: " << returns.size() << " episodes, mean reward " << Format("%.1f", mean)
+      << " (std " << Format("%.1f", std::sqrt(var)) << ", min "
+      << Format("%.1f", *std::min_element(returns.begin(), returns.end())) << ", max "
+      << Format("%.1f", *std::max_element(returns.begin(), returns.end())) << "), " << solved
+      << " of " << returns.size() << " at or above " << Format("%.0f", kRewardThreshold)
+      << ", mean length " << Format("%.1f", mean_length) << " steps" << std::endl;
+  return env->Close();
+}
+
+}  // namespace lander

@@ -1,0 +1,154 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// The lander-client binary against a real lander-server: play prints one line per episode
+// with the same returns as the in-process simulator, and health's exit code tells serving
+// from unreachable.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <memory>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "server/sim/heuristic.h"
+#include "server/sim/local_vector_env.h"
+#include "tests/support/server_process.h"
+
+namespace lander::testing {
+namespace {
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+};
+
+// Runs lander-client with `args` (stderr merged into the output).
+RunResult RunClient(const std::string& args) {
+  RunResult result;
+  const std::string command = std::string(LANDER_CLIENT_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  std::array<char, 4096> buffer;
+  size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    result.out.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+// The return of one heuristic episode in-process, seeded as `play --seed` seeds it.
+double LocalHeuristicReturn(uint64_t seed) {
+  VectorEnvSpec spec;
+  spec.autoreset = AutoresetMode::kDisabled;
+  std::unique_ptr<LocalVectorEnv> env;
+  EXPECT_TRUE(LocalVectorEnv::Create(spec, nullptr, &env).ok());
+  VectorStep step;
+  ResetArgs reset;
+  reset.seed = seed;
+  EXPECT_TRUE(env->Reset(reset, &step).ok());
+  double total = 0.0;
+  for (;;) {
+    Observation obs;
+    std::copy_n(step.observations.begin(), kObservationSize, obs.begin());
+    const std::array<int32_t, 1> action = {HeuristicDiscreteAction(obs)};
+    EXPECT_TRUE(env->StepDiscrete(action, &step).ok());
+    total += step.rewards[0];
+    if (step.terminated[0] != 0 || step.truncated[0] != 0) return total;
+  }
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    Status status = ServerProcess::Start(std::vector<std::string>{}, &server_);
+    ASSERT_TRUE(status.ok()) << status.ToString();
+  }
+  static void TearDownTestSuite() { server_.reset(); }
+  static std::string Server() { return "--server " + server_->grpc_address(); }
+
+  static std::unique_ptr<ServerProcess> server_;
+};
+
+std::unique_ptr<ServerProcess> CliTest::server_;
+
+TEST_F(CliTest, PlayHeuristicPrintsEachEpisodeWithTheSimulatorsReturns) {
+  const RunResult run = RunClient(Server() + " play --policy heuristic --episodes 3 --seed 0");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  static const std::regex kLine(R"(^Test Episode (\d+), Total Reward: (-?\d+\.\d)$)");
+  std::vector<std::string> rewards;
+  std::istringstream lines(run.out);
+  std::string line;
+  bool summary = false;
+  while (std::getline(lines, line)) {
+    std::smatch m;
+    if (std::regex_match(line, m, kLine)) {
+      EXPECT_EQ(m[1], std::to_string(rewards.size() + 1));
+      rewards.push_back(m[2]);
+    } else if (line.rfind("Summary: 3 episodes", 0) == 0) {
+      summary = true;
+    }
+  }
+  ASSERT_EQ(rewards.size(), 3u) << run.out;
+  EXPECT_TRUE(summary) << run.out;
+  for (int k = 0; k < 3; ++k) {
+    char expected[32];
+    std::snprintf(expected, sizeof(expected), "%.1f", LocalHeuristicReturn(k));
+    EXPECT_EQ(rewards[k], expected) << "episode " << k + 1 << " (seed " << k << ")";
+  }
+}
+
+TEST_F(CliTest, PlayRandomContinuousWithWindRuns) {
+  const RunResult run =
+      RunClient(Server() + " play --policy random --continuous --wind --episodes 2 --seed 5");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("Test Episode 2, Total Reward: "), std::string::npos) << run.out;
+}
+
+TEST_F(CliTest, HealthExitsZeroWhenServing) {
+  const RunResult run = RunClient(Server() + " health");
+  EXPECT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("SERVING"), std::string::npos) << run.out;
+}
+
+TEST_F(CliTest, SpecPrintsTheServersSpec) {
+  const RunResult run = RunClient(Server() + " spec");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("\"env_id\": \"LunarLander-v3\""), std::string::npos) << run.out;
+}
+
+TEST(CliStandaloneTest, HealthExitsNonZeroWithoutAServer) {
+  // A port that was just served and is now closed: nothing listens there.
+  std::string address;
+  {
+    std::unique_ptr<ServerProcess> server;
+    ASSERT_TRUE(ServerProcess::Start(std::vector<std::string>{}, &server).ok());
+    address = server->grpc_address();
+    ASSERT_EQ(server->Stop(), 0);
+  }
+  const RunResult run = RunClient("--server " + address + " health --timeout-ms 1000");
+  EXPECT_NE(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("UNAVAILABLE"), std::string::npos) << run.out;
+}
+
+TEST(CliStandaloneTest, PlayWithoutAServerFailsWithAMessage) {
+  std::string address;
+  {
+    std::unique_ptr<ServerProcess> server;
+    ASSERT_TRUE(ServerProcess::Start(std::vector<std::string>{}, &server).ok());
+    address = server->grpc_address();
+    ASSERT_EQ(server->Stop(), 0);
+  }
+  const RunResult run = RunClient("--server " + address + " play --episodes 1");
+  EXPECT_NE(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("UNAVAILABLE"), std::string::npos) << run.out;
+}
+
+}  // namespace
+}  // namespace lander::testing
