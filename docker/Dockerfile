@@ -31,14 +31,14 @@ COPY trainer/ trainer/
 # x86-64-v3 (AVX2+FMA), never "native": the image must run on any recent x86-64 machine.
 ARG LANDER_ARCH=x86-64-v3
 ARG BUILD_JOBS=2
-# The binaries the runtime stage must contain; the build fails if one of them was not built.
+# The binaries the runtime stage contains; only their targets are built (no tests, benchmarks).
 ARG LANDER_BINARIES="lander-server lander-client lander-train lander-sim"
 RUN cmake -S /src -B /build -G Ninja \
       -DCMAKE_BUILD_TYPE=Release \
       -DLANDER_ARCH=${LANDER_ARCH} \
       -DLANDER_BUILD_TESTS=OFF \
       -DLANDER_BUILD_BENCHMARKS=OFF \
- && cmake --build /build -j${BUILD_JOBS} \
+ && cmake --build /build -j${BUILD_JOBS} --target ${LANDER_BINARIES} \
  && mkdir -p /out/bin \
  && for b in ${LANDER_BINARIES}; do \
       f=$(find /build -type f -name "$b" -perm -u+x | head -n1); \
