@@ -97,18 +97,7 @@ Status EnvBatch::PrepareStepDiscrete(std::span<const int32_t> actions) {
                                      ", outside the discrete action space 0..3");
     }
   }
-  for (int i = 0; i < num_envs(); ++i) {
-    if (!envs_[i]->has_reset()) {
-      return Status::FailedPrecondition(EnvName(i) +
-                                        " has not been reset yet: call Reset before Step");
-    }
-    if (spec_.autoreset == AutoresetMode::kDisabled && needs_reset_[i]) {
-      return Status::FailedPrecondition(
-          EnvName(i) +
-          " has finished its episode and autoreset is DISABLED: reset it (with a "
-          "mask selecting it) before stepping again");
-    }
-  }
+  LANDER_RETURN_IF_ERROR(CheckSteppable());
   discrete_actions_ = actions;
   return Status::Ok();
 }
@@ -133,6 +122,12 @@ Status EnvBatch::PrepareStepContinuous(std::span<const float> actions) {
           " value that is not finite; send values in [-1, 1] (finite values outside are clipped)");
     }
   }
+  LANDER_RETURN_IF_ERROR(CheckSteppable());
+  continuous_actions_ = actions;
+  return Status::Ok();
+}
+
+Status EnvBatch::CheckSteppable() const {
   for (int i = 0; i < num_envs(); ++i) {
     if (!envs_[i]->has_reset()) {
       return Status::FailedPrecondition(EnvName(i) +
@@ -145,7 +140,6 @@ Status EnvBatch::PrepareStepContinuous(std::span<const float> actions) {
           "mask selecting it) before stepping again");
     }
   }
-  continuous_actions_ = actions;
   return Status::Ok();
 }
 

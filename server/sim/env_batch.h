@@ -51,6 +51,8 @@ class EnvBatch {
   void StepRange(int begin, int end, VectorStep* out, std::vector<EpisodeEnd>* ends);
 
  private:
+  // FAILED_PRECONDITION for an env never reset, or finished with autoreset DISABLED.
+  Status CheckSteppable() const;
   void StepOne(int i, VectorStep* out, std::vector<EpisodeEnd>* ends);
   void WriteObservation(const Observation& obs, float* row) const;
 
