@@ -115,6 +115,9 @@ int Serve(const Flags& flags) {
   server->Shutdown(deadline);
   server->Wait();
   spdlog::info("drained; {} env(s) still allocated are freed now, exiting", registry.envs_live());
+  // Stopping civetweb takes 2 s once it has served a request (its poll quantum); the process
+  // ends right after this, so the exposer is left to the OS instead of delaying every exit.
+  (void)exposer.release();
   return 0;
 }
 

@@ -1,0 +1,473 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// The server's operational behaviour against real lander-server processes: leases, capacity
+// and quotas, session envs freed when the stream is cancelled, many concurrent clients,
+// metrics (checked by promtool), health checking, reflection, and graceful shutdown with
+// calls in flight.
+
+#include <google/protobuf/wrappers.pb.h>
+#include <grpcpp/generic/generic_stub.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/server/server_test_util.h"
+#include "tests/support/metrics_scrape.h"
+
+namespace lander::testing {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+double Metric(const ServerProcess& server, const std::string& series) {
+  std::string text;
+  const Status status = ScrapeMetrics(server.metrics_address(), &text);
+  EXPECT_TRUE(status.ok()) << status.ToString();
+  const auto value = FindSample(text, series);
+  EXPECT_TRUE(value.has_value()) << series << " missing from the scrape";
+  return value.value_or(-1.0);
+}
+
+// Polls until `series` reads `want` (metrics of a stream's end are updated asynchronously).
+bool WaitForMetric(const ServerProcess& server, const std::string& series, double want,
+                   milliseconds timeout = milliseconds(5000)) {
+  const auto deadline = Clock::now() + timeout;
+  while (Clock::now() < deadline) {
+    if (Metric(server, series) == want) return true;
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  return false;
+}
+
+grpc::Status UnaryMake(v1::LanderService::Stub* stub, const std::string& client,
+                       const v1::MakeRequest& request, uint64_t* id = nullptr) {
+  auto context = ClientContextFor(client);
+  v1::MakeResponse response;
+  grpc::Status status = stub->Make(context.get(), request, &response);
+  if (id != nullptr) *id = response.vector_id();
+  return status;
+}
+
+grpc::Status UnaryReset(v1::LanderService::Stub* stub, const std::string& client, uint64_t id) {
+  auto context = ClientContextFor(client);
+  v1::ResetRequest request;
+  request.set_vector_id(id);
+  v1::ResetResponse response;
+  return stub->Reset(context.get(), request, &response);
+}
+
+grpc::Status UnaryStep(v1::LanderService::Stub* stub, const std::string& client,
+                       const v1::StepRequest& request, v1::StepResponse* response = nullptr) {
+  auto context = ClientContextFor(client);
+  v1::StepResponse local;
+  return stub->Step(context.get(), request, response != nullptr ? response : &local);
+}
+
+grpc::Status UnaryClose(v1::LanderService::Stub* stub, const std::string& client, uint64_t id) {
+  auto context = ClientContextFor(client);
+  v1::CloseRequest request;
+  request.set_vector_id(id);
+  v1::CloseResponse response;
+  return stub->Close(context.get(), request, &response);
+}
+
+// grpc.health.v1 without its generated code: HealthCheckRequest {string service = 1} and
+// HealthCheckResponse {ServingStatus status = 1} have the wire form of StringValue and
+// Int32Value. ServingStatus: 1 SERVING, 2 NOT_SERVING.
+using HealthStub =
+    grpc::TemplatedGenericStub<google::protobuf::StringValue, google::protobuf::Int32Value>;
+constexpr int kServing = 1;
+constexpr int kNotServing = 2;
+
+std::shared_ptr<grpc::Channel> ChannelTo(const std::string& address) {
+  return grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
+}
+
+// Health Check: the status, or -code on RPC failure.
+int HealthCheck(const std::string& address, const std::string& service) {
+  HealthStub stub(ChannelTo(address));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  grpc::CompletionQueue cq;
+  google::protobuf::StringValue request;
+  request.set_value(service);
+  google::protobuf::Int32Value response;
+  grpc::Status status;
+  auto call = stub.PrepareUnaryCall(&context, "/grpc.health.v1.Health/Check", request, &cq);
+  call->StartCall();
+  call->Finish(&response, &status, nullptr);
+  void* tag;
+  bool ok;
+  EXPECT_TRUE(cq.Next(&tag, &ok));
+  return status.ok() ? response.value() : -static_cast<int>(status.error_code());
+}
+
+TEST(ServerLifecycleTest, HealthAndReflectionAreServed) {
+  auto server = StartServerOrDie();
+  EXPECT_EQ(HealthCheck(server->grpc_address(), ""), kServing);
+  EXPECT_EQ(HealthCheck(server->grpc_address(), "lander.v1.LanderService"), kServing);
+  EXPECT_EQ(HealthCheck(server->grpc_address(), "no.such.Service"),
+            -static_cast<int>(grpc::StatusCode::NOT_FOUND));
+
+  // Reflection (v1alpha, the only version gRPC 1.51 serves): list_services (field 7, empty).
+  grpc::GenericStub stub(ChannelTo(server->grpc_address()));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  grpc::CompletionQueue cq;
+  auto call = stub.PrepareCall(
+      &context, "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", &cq);
+  void* tag;
+  bool ok;
+  call->StartCall(reinterpret_cast<void*>(1));
+  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
+  const char request_bytes[] = {0x3a, 0x00};
+  grpc::Slice slice(request_bytes, sizeof request_bytes);
+  grpc::ByteBuffer request(&slice, 1);
+  call->Write(request, reinterpret_cast<void*>(2));
+  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
+  grpc::ByteBuffer response;
+  call->Read(&response, reinterpret_cast<void*>(3));
+  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
+  std::vector<grpc::Slice> slices;
+  ASSERT_TRUE(response.Dump(&slices).ok());
+  std::string bytes;
+  for (const auto& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
+  EXPECT_NE(bytes.find("lander.v1.LanderService"), std::string::npos);
+  EXPECT_NE(bytes.find("grpc.health.v1.Health"), std::string::npos);
+  context.TryCancel();
+  grpc::Status status;
+  call->Finish(&status, reinterpret_cast<void*>(4));
+  ASSERT_TRUE(cq.Next(&tag, &ok));
+}
+
+TEST(ServerLifecycleTest, LeasedVectorsAreReclaimedWhenIdle) {
+  auto server = StartServerOrDie({"--lease-timeout", "0.4"});
+  auto stub = NewStub(server->grpc_address());
+  uint64_t idle = 0;
+  uint64_t busy = 0;
+  ASSERT_TRUE(UnaryMake(stub.get(), "c", MakeRequestFor(3, 1), &idle).ok());
+  ASSERT_TRUE(UnaryMake(stub.get(), "c", MakeRequestFor(2, 2), &busy).ok());
+  ASSERT_TRUE(UnaryReset(stub.get(), "c", busy).ok());
+  SessionClient session(stub.get(), "c");
+  v1::SessionResponse made = session.Call(AsSession(MakeRequestFor(4, 3)));
+  ASSERT_TRUE(made.has_make());
+  EXPECT_EQ(Metric(*server, "lander_envs_live"), 9.0);
+
+  // Keep `busy` in use for three lease periods while `idle` and the session vector sit.
+  const auto until = Clock::now() + milliseconds(1200);
+  while (Clock::now() < until) {
+    ASSERT_TRUE(UnaryStep(stub.get(), "c", DiscreteStep(busy, {0, 0})).ok());
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  grpc::Status status = UnaryReset(stub.get(), "c", idle);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_NE(status.error_message().find("lease"), std::string::npos) << status.error_message();
+  EXPECT_EQ(Metric(*server, "lander_envs_reclaimed_total"), 3.0);
+  EXPECT_EQ(Metric(*server, "lander_envs_live"), 6.0);
+  EXPECT_TRUE(UnaryClose(stub.get(), "c", busy).ok());
+
+  v1::ResetRequest reset;
+  reset.set_vector_id(made.make().vector_id());
+  EXPECT_TRUE(session.Call(AsSession(reset)).has_reset()) << "session vectors have no lease";
+  EXPECT_TRUE(session.Finish().ok());
+}
+
+TEST(ServerLifecycleTest, CapacityAndQuotasAreEnforced) {
+  auto server =
+      StartServerOrDie({"--max-envs", "16", "--max-envs-per-client", "8", "--max-batch", "8"});
+  auto stub = NewStub(server->grpc_address());
+  EXPECT_EQ(Metric(*server, "lander_envs_capacity"), 16.0);
+  uint64_t a1 = 0;
+  ASSERT_TRUE(UnaryMake(stub.get(), "a", MakeRequestFor(5, 1), &a1).ok());
+  ASSERT_TRUE(UnaryMake(stub.get(), "a", MakeRequestFor(3, 1)).ok());
+  grpc::Status status = UnaryMake(stub.get(), "a", MakeRequestFor(1, 1));
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(status.error_message().find("quota"), std::string::npos) << status.error_message();
+  status = UnaryMake(stub.get(), "b", MakeRequestFor(9, 1));
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(status.error_message().find("--max-batch"), std::string::npos);
+  ASSERT_TRUE(UnaryMake(stub.get(), "b", MakeRequestFor(8, 1)).ok());
+  status = UnaryMake(stub.get(), "c", MakeRequestFor(1, 1));
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(status.error_message().find("capacity"), std::string::npos) << status.error_message();
+  // Sessions count against the same limits, answered in-band.
+  {
+    SessionClient session(stub.get(), "c");
+    v1::SessionResponse r = session.Call(AsSession(MakeRequestFor(1, 1)));
+    ASSERT_TRUE(r.has_error());
+    EXPECT_EQ(r.error().code(), static_cast<int>(grpc::StatusCode::RESOURCE_EXHAUSTED));
+    EXPECT_TRUE(session.Finish().ok());
+  }
+  EXPECT_EQ(Metric(*server, "lander_envs_live"), 16.0);
+  EXPECT_TRUE(UnaryClose(stub.get(), "a", a1).ok());
+  EXPECT_TRUE(UnaryMake(stub.get(), "c", MakeRequestFor(5, 1)).ok())
+      << "freed capacity is reusable";
+  EXPECT_EQ(Metric(*server,
+                   "lander_rpc_errors_total{code=\"RESOURCE_EXHAUSTED\",method=\"Make\","
+                   "transport=\"unary\"}"),
+            3.0);
+}
+
+TEST(ServerLifecycleTest, SessionEnvsAreFreedWhenTheStreamIsCancelled) {
+  auto server = StartServerOrDie({"--max-envs", "8"});
+  auto stub = NewStub(server->grpc_address());
+  auto session = std::make_unique<SessionClient>(stub.get(), "s");
+  v1::SessionResponse made = session->Call(AsSession(MakeRequestFor(8, 1)));
+  ASSERT_TRUE(made.has_make());
+  v1::ResetRequest reset;
+  reset.set_vector_id(made.make().vector_id());
+  ASSERT_TRUE(session->Call(AsSession(reset)).has_reset());
+  EXPECT_EQ(Metric(*server, "lander_envs_live"), 8.0);
+  EXPECT_EQ(Metric(*server, "lander_sessions_live"), 1.0);
+  EXPECT_EQ(UnaryMake(stub.get(), "other", MakeRequestFor(1, 1)).error_code(),
+            grpc::StatusCode::RESOURCE_EXHAUSTED);
+
+  // Cancel with a step in flight.
+  ASSERT_TRUE(
+      session->Send(AsSession(DiscreteStep(made.make().vector_id(), std::vector<int32_t>(8, 2)))));
+  session->context()->TryCancel();
+  session.reset();
+  EXPECT_TRUE(WaitForMetric(*server, "lander_envs_live", 0.0));
+  EXPECT_TRUE(WaitForMetric(*server, "lander_sessions_live", 0.0));
+  EXPECT_TRUE(UnaryMake(stub.get(), "other", MakeRequestFor(8, 1)).ok());
+}
+
+// 32 clients at once, each on its own Session, each checked against its local twin.
+TEST(ServerLifecycleTest, ManyConcurrentSessionsWithoutErrors) {
+  auto server = StartServerOrDie();
+  constexpr int kClients = 32;
+  constexpr int kSteps = 60;
+  constexpr int kEnvs = 4;
+  std::vector<std::shared_ptr<grpc::Channel>> channels;
+  for (int c = 0; c < 4; ++c) channels.push_back(ChannelTo(server->grpc_address()));
+  std::atomic<int> failures{0};
+  std::atomic<int> steps{0};
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kClients; ++i) {
+    threads.emplace_back([&, i] {
+      auto stub = v1::LanderService::NewStub(channels[i % channels.size()]);
+      SessionClient session(stub.get(), "client-" + std::to_string(i));
+      v1::MakeRequest make = MakeRequestFor(kEnvs, 1000 + i, i % 2 == 1);
+      v1::SessionResponse r = session.Call(AsSession(make));
+      if (!r.has_make()) {
+        ++failures;
+        return;
+      }
+      const uint64_t id = r.make().vector_id();
+      auto local = LocalTwin(make);
+      VectorStep expected;
+      (void)local->Reset(ResetArgs{}, &expected);
+      v1::ResetRequest reset;
+      reset.set_vector_id(id);
+      r = session.Call(AsSession(reset));
+      if (!r.has_reset()) ++failures;
+      std::mt19937 rng(i);
+      for (int t = 0; t < kSteps; ++t) {
+        if (make.options().continuous()) {
+          std::uniform_real_distribution<float> d(-1, 1);
+          std::vector<float> a(2 * kEnvs);
+          for (auto& x : a) x = d(rng);
+          (void)local->StepContinuous(a, &expected);
+          r = session.Call(AsSession(ContinuousStep(id, a)));
+        } else {
+          std::uniform_int_distribution<int32_t> d(0, 3);
+          std::vector<int32_t> a(kEnvs);
+          for (auto& x : a) x = d(rng);
+          (void)local->StepDiscrete(a, &expected);
+          r = session.Call(AsSession(DiscreteStep(id, a)));
+        }
+        if (!r.has_step() ||
+            !std::equal(expected.observations.begin(), expected.observations.end(),
+                        r.step().observations().begin()) ||
+            !std::equal(expected.rewards.begin(), expected.rewards.end(),
+                        r.step().rewards().begin())) {
+          ++failures;
+          return;
+        }
+        ++steps;
+      }
+      if (!session.Finish().ok()) ++failures;
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(steps.load(), kClients * kSteps);
+  EXPECT_TRUE(WaitForMetric(*server, "lander_sessions_live", 0.0));
+  EXPECT_EQ(Metric(*server, "lander_envs_live"), 0.0);
+  EXPECT_EQ(Metric(*server, "lander_env_steps_total"), kClients * kSteps * kEnvs);
+}
+
+TEST(ServerLifecycleTest, MetricsCountTheWorkAndPassPromtool) {
+  auto server = StartServerOrDie();
+  auto stub = NewStub(server->grpc_address());
+  SessionClient session(stub.get(), "m");
+  v1::MakeRequest make = MakeRequestFor(4, 5);
+  make.mutable_options()->set_max_episode_steps(30);
+  v1::SessionResponse r = session.Call(AsSession(make));
+  ASSERT_TRUE(r.has_make());
+  const uint64_t id = r.make().vector_id();
+  v1::ResetRequest reset;
+  reset.set_vector_id(id);
+  ASSERT_TRUE(session.Call(AsSession(reset)).has_reset());
+  int episodes = 0;
+  int landed = 0;
+  int truncated = 0;
+  for (int t = 0; t < 100; ++t) {
+    r = session.Call(AsSession(DiscreteStep(id, {0, 1, 2, 3})));
+    ASSERT_TRUE(r.has_step());
+    for (int i = 0; i < 4; ++i) {
+      episodes += r.step().terminated(i) || r.step().truncated(i);
+      truncated += r.step().truncated(i) && !r.step().terminated(i);
+    }
+  }
+  (void)landed;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(UnaryStep(stub.get(), "m", DiscreteStep(id, {7, 0, 0, 0})).error_code(),
+              grpc::StatusCode::INVALID_ARGUMENT);
+  }
+  std::string text;
+  ASSERT_TRUE(ScrapeMetrics(server->metrics_address(), &text).ok());
+  EXPECT_EQ(FindSample(text, "lander_env_steps_total"), 400.0);
+  EXPECT_EQ(FindSample(text, "lander_env_resets_total"), 4.0);
+  EXPECT_EQ(FindSample(text, "lander_step_batch_size_count"), 100.0);
+  EXPECT_EQ(FindSample(text, "lander_step_batch_size_sum"), 400.0);
+  EXPECT_EQ(FindSample(text, "lander_envs_live"), 4.0);
+  EXPECT_EQ(FindSample(text, "lander_vectors_live"), 1.0);
+  EXPECT_EQ(FindSample(text, "lander_sessions_live"), 1.0);
+  EXPECT_EQ(FindSample(text,
+                       "lander_rpc_duration_seconds_count{method=\"Step\","
+                       "transport=\"session\"}"),
+            100.0);
+  EXPECT_EQ(FindSample(text,
+                       "lander_rpc_errors_total{code=\"INVALID_ARGUMENT\",method=\"Step\","
+                       "transport=\"unary\"}"),
+            3.0);
+  double counted = 0;
+  for (const char* outcome : {"landed", "crashed", "out_of_bounds", "truncated"}) {
+    counted += FindSample(text, std::string("lander_episodes_total{outcome=\"") + outcome + "\"}")
+                   .value_or(-1000);
+  }
+  EXPECT_EQ(counted, episodes);
+  EXPECT_GT(episodes, 4);
+  EXPECT_EQ(FindSample(text, "lander_episodes_total{outcome=\"truncated\"}"), truncated);
+  EXPECT_EQ(FindSample(text, "lander_episode_length_steps_count"), episodes);
+  EXPECT_EQ(FindSample(text, "lander_episode_return_count"), episodes);
+  EXPECT_EQ(FindSample(text, "lander_server_info{version=\"0.1.0\"}"), 1.0);
+
+  const std::string path = ::testing::TempDir() + "/lander_server_scrape.txt";
+  std::ofstream(path) << text;
+  const std::string command = std::string(PROMTOOL_PATH) + " check metrics < " + path + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char buf[512];
+  while (fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
+  const int rc = pclose(pipe);
+  EXPECT_EQ(rc, 0) << "promtool check metrics:\n" << output;
+  EXPECT_TRUE(session.Finish().ok());
+}
+
+// SIGTERM while a session streams and unary calls run: health turns NOT_SERVING, in-flight
+// calls finish within the grace period, and the server exits 0.
+TEST(ServerLifecycleTest, GracefulShutdownWithCallsInFlight) {
+  auto server = StartServerOrDie({"--grace-period", "1.5"});
+  auto stub = NewStub(server->grpc_address());
+
+  // A health Watch stream sees SERVING now and NOT_SERVING once draining begins.
+  HealthStub health(ChannelTo(server->grpc_address()));
+  grpc::ClientContext watch_context;
+  grpc::CompletionQueue cq;
+  auto watch = health.PrepareCall(&watch_context, "/grpc.health.v1.Health/Watch", &cq);
+  void* tag;
+  bool ok;
+  watch->StartCall(nullptr);
+  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
+  google::protobuf::StringValue watch_request;
+  watch->WriteLast(watch_request, grpc::WriteOptions(), nullptr);
+  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
+  google::protobuf::Int32Value watched;
+  watch->Read(&watched, nullptr);
+  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
+  EXPECT_EQ(watched.value(), kServing);
+
+  std::atomic<bool> stop{false};
+  std::atomic<int> session_steps{0};
+  std::atomic<int> session_errors{0};
+  std::atomic<int> unary_ok{0};
+  std::atomic<int> unary_unexpected{0};
+  std::thread streamer([&] {
+    SessionClient session(stub.get(), "drain");
+    v1::SessionResponse r = session.Call(AsSession(MakeRequestFor(8, 1)));
+    if (!r.has_make()) {
+      ++session_errors;
+      return;
+    }
+    const uint64_t id = r.make().vector_id();
+    v1::ResetRequest reset;
+    reset.set_vector_id(id);
+    session.Call(AsSession(reset));
+    // Keep the stream busy until it is cut; every reply that arrives must be a step.
+    while (!stop.load()) {
+      if (!session.Send(AsSession(DiscreteStep(id, std::vector<int32_t>(8, 0))))) break;
+      v1::SessionResponse reply;
+      if (!session.Receive(&reply)) break;
+      if (reply.has_step()) {
+        ++session_steps;
+      } else {
+        ++session_errors;
+      }
+    }
+  });
+  std::thread unary([&] {
+    uint64_t id = 0;
+    if (!UnaryMake(stub.get(), "drain-unary", MakeRequestFor(4, 2), &id).ok()) return;
+    (void)UnaryReset(stub.get(), "drain-unary", id);
+    while (!stop.load()) {
+      grpc::Status s = UnaryStep(stub.get(), "drain-unary", DiscreteStep(id, {0, 0, 0, 0}));
+      if (s.ok()) {
+        ++unary_ok;
+      } else if (s.error_code() == grpc::StatusCode::UNAVAILABLE) {
+        break;  // refused after shutdown began
+      } else {
+        ++unary_unexpected;
+      }
+    }
+  });
+  std::this_thread::sleep_for(milliseconds(400));
+  ASSERT_GT(session_steps.load(), 0);
+  const auto sigterm_at = Clock::now();
+  server->Signal(SIGTERM);
+
+  watch->Read(&watched, nullptr);
+  ASSERT_TRUE(cq.Next(&tag, &ok));
+  if (ok) EXPECT_EQ(watched.value(), kNotServing);
+  EXPECT_TRUE(ok) << "the Watch stream should report NOT_SERVING before it ends";
+
+  const std::optional<int> exit_code = server->Wait(milliseconds(8000));
+  const double took = std::chrono::duration<double>(Clock::now() - sigterm_at).count();
+  stop = true;
+  streamer.join();
+  unary.join();
+  ASSERT_TRUE(exit_code.has_value()) << "server still running after SIGTERM";
+  EXPECT_EQ(*exit_code, 0);
+  EXPECT_LT(took, 1.5 + 2.0) << "drain must end within the grace period";
+  EXPECT_EQ(session_errors.load(), 0);
+  EXPECT_EQ(unary_unexpected.load(), 0);
+  EXPECT_GT(unary_ok.load(), 0);
+  watch_context.TryCancel();
+  grpc::Status watch_status;
+  watch->Finish(&watch_status, nullptr);
+  cq.Next(&tag, &ok);
+}
+
+}  // namespace
+}  // namespace lander::testing
