@@ -427,24 +427,36 @@ TEST(ServerLifecycleTest, GracefulShutdownWithCallsInFlight) {
       }
     }
   });
+  // Unary steps of 64 envs (about a millisecond of physics each), so that one is likely in
+  // flight when SIGTERM lands. A call started before SIGTERM must succeed; one started after
+  // may be refused (UNAVAILABLE, or CANCELLED when it races the server's GOAWAY).
+  std::atomic<bool> sigterm_sent{false};
   std::thread unary([&] {
     uint64_t id = 0;
-    if (!UnaryMake(stub.get(), "drain-unary", MakeRequestFor(4, 2), &id).ok()) return;
+    if (!UnaryMake(stub.get(), "drain-unary", MakeRequestFor(64, 2), &id).ok()) return;
     (void)UnaryReset(stub.get(), "drain-unary", id);
+    const v1::StepRequest step = DiscreteStep(id, std::vector<int32_t>(64, 0));
     while (!stop.load()) {
-      grpc::Status s = UnaryStep(stub.get(), "drain-unary", DiscreteStep(id, {0, 0, 0, 0}));
+      const bool started_before_sigterm = !sigterm_sent.load();
+      grpc::Status s = UnaryStep(stub.get(), "drain-unary", step);
       if (s.ok()) {
         ++unary_ok;
-      } else if (s.error_code() == grpc::StatusCode::UNAVAILABLE) {
-        break;  // refused after shutdown began
-      } else {
-        ++unary_unexpected;
+        continue;
       }
+      const bool refused = s.error_code() == grpc::StatusCode::UNAVAILABLE ||
+                           s.error_code() == grpc::StatusCode::CANCELLED;
+      if (started_before_sigterm || !refused) {
+        ++unary_unexpected;
+        ADD_FAILURE() << "unary step started " << (started_before_sigterm ? "before" : "after")
+                      << " SIGTERM ended with " << s.error_code() << ": " << s.error_message();
+      }
+      break;
     }
   });
   std::this_thread::sleep_for(milliseconds(400));
   ASSERT_GT(session_steps.load(), 0);
   const auto sigterm_at = Clock::now();
+  sigterm_sent = true;
   server->Signal(SIGTERM);
 
   watch->Read(&watched, nullptr);
