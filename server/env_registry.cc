@@ -25,13 +25,26 @@ Status NotFound(uint64_t id) {
 EnvRegistry::EnvRegistry(const ServerLimits& limits, ServerMetrics* metrics)
     : limits_(limits), metrics_(metrics) {}
 
-EnvRegistry::~EnvRegistry() {
+EnvRegistry::~EnvRegistry() { StopReaper(); }
+
+void EnvRegistry::StopReaper() {
   {
     std::lock_guard<std::mutex> lock(reaper_mu_);
     reaper_stop_ = true;
   }
   reaper_cv_.notify_all();
   if (reaper_.joinable()) reaper_.join();
+}
+
+void EnvRegistry::SetDisposer(std::function<void(std::shared_ptr<Vector>)> disposer) {
+  disposer_ = std::move(disposer);
+}
+
+void EnvRegistry::Dispose(std::vector<std::shared_ptr<Vector>>* closed) {
+  if (disposer_) {
+    for (auto& vector : *closed) disposer_(std::move(vector));
+  }
+  closed->clear();
 }
 
 int64_t EnvRegistry::ToNanos(Clock::time_point t) {
@@ -149,29 +162,37 @@ void EnvRegistry::Release(Vector* vector) {
 }
 
 Status EnvRegistry::Close(std::string_view client, uint64_t id) {
-  std::lock_guard<std::mutex> lock(mu_);
-  auto it = vectors_.find(id);
-  if (it == vectors_.end() || it->second->owner != client) return NotFound(id);
-  if (it->second->busy.load(std::memory_order_acquire)) {
-    return Status::Aborted("vector " + std::to_string(id) +
-                           " is busy with another request; close it after that reply");
+  std::vector<std::shared_ptr<Vector>> closed;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = vectors_.find(id);
+    if (it == vectors_.end() || it->second->owner != client) return NotFound(id);
+    if (it->second->busy.load(std::memory_order_acquire)) {
+      return Status::Aborted("vector " + std::to_string(id) +
+                             " is busy with another request; close it after that reply");
+    }
+    EraseLocked(it, &closed);
   }
-  EraseLocked(it);
+  Dispose(&closed);
   return Status::Ok();
 }
 
 int EnvRegistry::CloseSession(uint64_t session_id) {
   if (session_id == 0) return 0;
-  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<std::shared_ptr<Vector>> closed;
   int freed = 0;
-  for (auto it = vectors_.begin(); it != vectors_.end();) {
-    auto next = std::next(it);
-    if (it->second->session_id == session_id) {
-      freed += it->second->batch->num_envs();
-      EraseLocked(it);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (auto it = vectors_.begin(); it != vectors_.end();) {
+      auto next = std::next(it);
+      if (it->second->session_id == session_id) {
+        freed += it->second->batch->num_envs();
+        EraseLocked(it, &closed);
+      }
+      it = next;
     }
-    it = next;
   }
+  Dispose(&closed);
   return freed;
 }
 
@@ -180,6 +201,7 @@ int EnvRegistry::ReapExpired(Clock::time_point now) {
   const int64_t cutoff = ToNanos(now) - static_cast<int64_t>(limits_.lease_timeout_seconds * 1e9);
   int reclaimed = 0;
   int vectors = 0;
+  std::vector<std::shared_ptr<Vector>> closed;
   {
     std::lock_guard<std::mutex> lock(mu_);
     for (auto it = vectors_.begin(); it != vectors_.end();) {
@@ -189,11 +211,12 @@ int EnvRegistry::ReapExpired(Clock::time_point now) {
           v.last_used_ns.load(std::memory_order_relaxed) < cutoff) {
         reclaimed += v.batch->num_envs();
         ++vectors;
-        EraseLocked(it);
+        EraseLocked(it, &closed);
       }
       it = next;
     }
   }
+  Dispose(&closed);
   if (reclaimed > 0) {
     if (metrics_ != nullptr) metrics_->RecordReclaimed(reclaimed);
     spdlog::info("lease expired: reclaimed {} vector(s), {} env(s)", vectors, reclaimed);
@@ -201,13 +224,15 @@ int EnvRegistry::ReapExpired(Clock::time_point now) {
   return reclaimed;
 }
 
-void EnvRegistry::EraseLocked(std::unordered_map<uint64_t, std::shared_ptr<Vector>>::iterator it) {
+void EnvRegistry::EraseLocked(VectorMap::iterator it,
+                              std::vector<std::shared_ptr<Vector>>* closed) {
   const int n = it->second->batch->num_envs();
   envs_total_ -= n;
   auto client = envs_per_client_.find(it->second->owner);
   if (client != envs_per_client_.end() && (client->second -= n) <= 0) {
     envs_per_client_.erase(client);
   }
+  closed->push_back(std::move(it->second));
   vectors_.erase(it);
   if (metrics_ != nullptr) metrics_->SetLive(envs_total_, static_cast<int>(vectors_.size()));
 }

@@ -25,6 +25,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -75,6 +76,14 @@ class EnvRegistry {
 
   // Starts the background thread that reclaims expired leases (no-op without a lease).
   void StartReaper();
+  // Stops and joins it (idempotent). Call before destroying what the disposer uses.
+  void StopReaper();
+
+  // Where closed vectors go to be destroyed, outside the registry's lock. Destroying a vector
+  // frees its Box2D worlds (milliseconds for a big batch), so the server hands them to its
+  // worker pool rather than keep a gRPC thread busy. Default: destroyed on the calling thread.
+  // REQUIRES: called before the registry is shared between threads.
+  void SetDisposer(std::function<void(std::shared_ptr<Vector>)> disposer);
 
   // Makes a vector for `client`. INVALID_ARGUMENT for bad options or num_envs < 1;
   // RESOURCE_EXHAUSTED over the batch limit, the per-client quota or the total capacity.
@@ -100,18 +109,22 @@ class EnvRegistry {
 
  private:
   static int64_t ToNanos(Clock::time_point t);
-  // REQUIRES: mu_ held. Frees the vector's capacity and removes it from the map.
-  void EraseLocked(std::unordered_map<uint64_t, std::shared_ptr<Vector>>::iterator it);
+  using VectorMap = std::unordered_map<uint64_t, std::shared_ptr<Vector>>;
+  // REQUIRES: mu_ held. Frees the vector's capacity and moves it from the map to `closed`.
+  void EraseLocked(VectorMap::iterator it, std::vector<std::shared_ptr<Vector>>* closed);
+  // Hands closed vectors to the disposer. REQUIRES: mu_ not held.
+  void Dispose(std::vector<std::shared_ptr<Vector>>* closed);
   uint64_t NewHandleLocked();
   void ReaperLoop();
 
   const ServerLimits limits_;
   ServerMetrics* const metrics_;
 
+  std::function<void(std::shared_ptr<Vector>)> disposer_;
   mutable std::mutex mu_;
-  std::unordered_map<uint64_t, std::shared_ptr<Vector>> vectors_;  // guarded by mu_
-  std::unordered_map<std::string, int> envs_per_client_;           // guarded by mu_
-  int envs_total_ = 0;                                             // guarded by mu_
+  VectorMap vectors_;                                     // guarded by mu_
+  std::unordered_map<std::string, int> envs_per_client_;  // guarded by mu_
+  int envs_total_ = 0;                                    // guarded by mu_
 
   std::mutex reaper_mu_;
   std::condition_variable reaper_cv_;

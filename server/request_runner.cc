@@ -14,7 +14,11 @@ namespace lander::server {
 
 RequestRunner::RequestRunner(const ServerLimits& limits, EnvRegistry* registry, WorkerPool* pool,
                              ServerMetrics* metrics)
-    : limits_(limits), registry_(registry), pool_(pool), metrics_(metrics) {}
+    : limits_(limits), registry_(registry), pool_(pool), metrics_(metrics) {
+  registry_->SetDisposer([pool](std::shared_ptr<Vector> vector) {
+    pool->Submit([vector = std::move(vector)]() mutable { vector.reset(); });
+  });
+}
 
 void RequestRunner::GetSpec(v1::Spec* spec) const { FillSpec(limits_, spec); }
 

@@ -127,5 +127,26 @@ TEST(EnvRegistryTest, ClosingASessionSparesOtherVectorsAndHeldCopiesStayUsable) 
   EXPECT_TRUE(registry.Acquire("a", s2->id, &again).ok());
 }
 
+TEST(EnvRegistryTest, ClosedVectorsGoToTheDisposerOutsideTheLock) {
+  EnvRegistry registry(Limits(100, 0, 10, 1.0), nullptr);
+  std::vector<std::shared_ptr<Vector>> disposed;
+  registry.SetDisposer([&](std::shared_ptr<Vector> v) {
+    // The registry's lock is not held: calling back into it must not deadlock.
+    EXPECT_GE(registry.envs_live(), 0);
+    disposed.push_back(std::move(v));
+  });
+  std::shared_ptr<Vector> a, b, c;
+  ASSERT_TRUE(registry.Create("x", 0, Spec(1), &a).ok());
+  ASSERT_TRUE(registry.Create("x", 3, Spec(2), &b).ok());
+  ASSERT_TRUE(registry.Create("x", 0, Spec(3), &c).ok());
+  ASSERT_TRUE(registry.Close("x", a->id).ok());
+  EXPECT_EQ(registry.CloseSession(3), 2);
+  EXPECT_EQ(registry.ReapExpired(EnvRegistry::Clock::now() + std::chrono::seconds(2)), 3);
+  ASSERT_EQ(disposed.size(), 3u);
+  EXPECT_EQ(disposed[0]->id, a->id);
+  EXPECT_EQ(disposed[1]->id, b->id);
+  EXPECT_EQ(disposed[2]->id, c->id);
+}
+
 }  // namespace
 }  // namespace lander::server
