@@ -6,7 +6,7 @@ add_library(lander_service STATIC
   env_registry.cc
   lander_service.cc
   proto_convert.cc
-  render.cc
+  render_frame.cc
   request_runner.cc
   server_metrics.cc
   session_reactor.cc

@@ -7,7 +7,7 @@
 #include <utility>
 
 #include "server/proto_convert.h"
-#include "server/render.h"
+#include "server/render_frame.h"
 #include "server/sim/local_vector_env.h"
 
 namespace lander::server {
@@ -161,7 +161,7 @@ void RequestRunner::Render(const Caller& caller, const v1::RenderRequest& reques
   const int env_index = request.env_index();
   const v1::ImageFormat format = request.format();
   pool_->Submit([this, vector, env_index, format] {
-    EndRequest(vector, RenderFrame(*vector->batch, env_index, format,
+    EndRequest(vector, RenderFrame(vector->batch.get(), env_index, format,
                                    static_cast<v1::RenderResponse*>(vector->response)));
   });
 }
