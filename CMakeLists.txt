@@ -54,6 +54,7 @@ endif()
 
 # ---- The parts (dependency arrows: trainer -> client -> proto, server -> sim) ---------------
 add_subdirectory(server/sim)
+add_subdirectory(server/render)
 foreach(part proto server client trainer)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})

@@ -112,30 +112,19 @@ void LunarLander::BuildWorld() {
   // §3.3 terrain.
   std::array<double, kChunks + 1> height{};
   for (double& h : height) h = rng_->Uniform(0.0, kH / 2);
-  std::array<double, kChunks> chunk_x{};
-  for (int i = 0; i < kChunks; ++i) chunk_x[i] = kW / (kChunks - 1) * i;
   for (int i = kChunks / 2 - 2; i <= kChunks / 2 + 2; ++i) height[i] = kHelipadY;
   for (int i = 0; i < kChunks; ++i) {
     const double left = height[(i + kChunks) % (kChunks + 1)];  // Python's height[-1] at i = 0
     smooth_y_[i] = 0.33 * (left + height[i] + height[i + 1]);
   }
 
-  // §3.4 moon: the bottom edge with default fixture values, then the terrain edges.
-  b2BodyDef moon_def;
-  b2Body* moon = world_->CreateBody(&moon_def);
-  b2EdgeShape bottom;
-  bottom.SetTwoSided(Vec(0, 0), Vec(kW, 0));
-  b2FixtureDef bottom_def;
-  bottom_def.shape = &bottom;
-  moon->CreateFixture(&bottom_def);
-  for (int i = 0; i < kChunks - 1; ++i) {
-    b2EdgeShape edge;
-    edge.SetTwoSided(Vec(chunk_x[i], smooth_y_[i]), Vec(chunk_x[i + 1], smooth_y_[i + 1]));
-    b2FixtureDef def;
-    def.shape = &edge;
-    def.density = 0.0f;
-    def.friction = 0.1f;
-    moon->CreateFixture(&def);
+  // §3.4 moon. Particles fall on a copy of it in their own world (see particles()).
+  CreateMoon(world_.get());
+  particles_.clear();
+  particle_world_.reset();
+  if (options_.render) {
+    particle_world_ = std::make_unique<b2World>(Vec(0.0, options_.gravity));
+    CreateMoon(particle_world_.get());
   }
 
   // §3.5 lander.
@@ -210,6 +199,64 @@ void LunarLander::BuildWorld() {
     }
     world_->CreateJoint(&joint);
   }
+}
+
+// §3.4: the bottom edge with default fixture values, then the terrain edges.
+void LunarLander::CreateMoon(b2World* world) const {
+  std::array<double, kChunks> chunk_x{};
+  for (int i = 0; i < kChunks; ++i) chunk_x[i] = kW / (kChunks - 1) * i;
+  b2BodyDef moon_def;
+  b2Body* moon = world->CreateBody(&moon_def);
+  b2EdgeShape bottom;
+  bottom.SetTwoSided(Vec(0, 0), Vec(kW, 0));
+  b2FixtureDef bottom_def;
+  bottom_def.shape = &bottom;
+  moon->CreateFixture(&bottom_def);
+  for (int i = 0; i < kChunks - 1; ++i) {
+    b2EdgeShape edge;
+    edge.SetTwoSided(Vec(chunk_x[i], smooth_y_[i]), Vec(chunk_x[i + 1], smooth_y_[i + 1]));
+    b2FixtureDef def;
+    def.shape = &edge;
+    def.density = 0.0f;
+    def.friction = 0.1f;
+    moon->CreateFixture(&def);
+  }
+}
+
+// Gymnasium's _create_particle: the body joins the back of the list, expired ones leave the
+// front, then the particle gets its impulse (before the lander gets the opposite one).
+void LunarLander::EmitParticle(double density, const b2Vec2& position, double ttl,
+                               const b2Vec2& impulse) {
+  b2BodyDef body_def;
+  body_def.type = b2_dynamicBody;
+  body_def.position = position;
+  body_def.angle = 0.0f;
+  b2Body* body = particle_world_->CreateBody(&body_def);
+  b2CircleShape circle;
+  circle.m_radius = static_cast<float>(2 / kScale);
+  b2FixtureDef fixture;
+  fixture.shape = &circle;
+  fixture.density = static_cast<float>(density);
+  fixture.friction = 0.1f;
+  fixture.filter.categoryBits = 0x0100;
+  fixture.filter.maskBits = 0x001;  // the ground only
+  fixture.restitution = 0.3f;
+  body->CreateFixture(&fixture);
+  particles_.push_back(Particle{body, ttl});
+  RemoveExpiredParticles();
+  body->ApplyLinearImpulse(impulse, position, true);
+}
+
+void LunarLander::RemoveExpiredParticles() {
+  while (!particles_.empty() && particles_.front().ttl < 0) {
+    particle_world_->DestroyBody(particles_.front().body);
+    particles_.pop_front();
+  }
+}
+
+void LunarLander::AgeParticles() {
+  for (Particle& particle : particles_) particle.ttl -= 0.15;
+  RemoveExpiredParticles();
 }
 
 Status LunarLander::StepDiscrete(int action, StepResult* out) {
@@ -291,6 +338,9 @@ void LunarLander::Advance(const Engines& engines, StepResult* out) {
     const double oy = -tip[1] * a - side[1] * dispersion1;
     const b2Vec2 pos = lander_->GetPosition();
     const b2Vec2 impulse_pos = Vec(pos.x + ox, pos.y + oy);
+    if (options_.render) {
+      EmitParticle(3.5, impulse_pos, m, Vec(ox * kMainEnginePower * m, oy * kMainEnginePower * m));
+    }
     lander_->ApplyLinearImpulse(Vec(-ox * kMainEnginePower * m, -oy * kMainEnginePower * m),
                                 impulse_pos, true);
   }
@@ -302,6 +352,9 @@ void LunarLander::Advance(const Engines& engines, StepResult* out) {
     const b2Vec2 pos = lander_->GetPosition();
     const b2Vec2 impulse_pos =
         Vec(pos.x + ox - tip[0] * 17 / kScale, pos.y + oy + tip[1] * kSideEngineHeight / kScale);
+    if (options_.render) {
+      EmitParticle(0.7, impulse_pos, s, Vec(ox * kSideEnginePower * s, oy * kSideEnginePower * s));
+    }
     lander_->ApplyLinearImpulse(Vec(-ox * kSideEnginePower * s, -oy * kSideEnginePower * s),
                                 impulse_pos, true);
   }
@@ -312,6 +365,9 @@ void LunarLander::Advance(const Engines& engines, StepResult* out) {
     const auto start = std::chrono::steady_clock::now();
     world_->Step(static_cast<float>(1.0 / kFps), kVelocityIterations, kPositionIterations);
     *physics_timer_ += std::chrono::steady_clock::now() - start;
+  }
+  if (particle_world_ != nullptr) {
+    particle_world_->Step(static_cast<float>(1.0 / kFps), kVelocityIterations, kPositionIterations);
   }
 
   // §4.8 observation, in double from Box2D's floats.

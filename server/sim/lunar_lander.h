@@ -14,6 +14,7 @@
 
 #include <array>
 #include <chrono>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -24,6 +25,7 @@
 
 class b2Body;
 class b2World;
+struct b2Vec2;
 
 namespace lander {
 
@@ -63,6 +65,20 @@ class LunarLander {
   const b2World* world() const { return world_.get(); }
   const b2Body* lander_body() const { return lander_; }
   const std::array<b2Body*, 2>& leg_bodies() const { return legs_; }
+  // Engine particles (§4.4-4.6), simulated only when options().render is set: decoration for
+  // frames. They never draw from the RNG and live in a Box2D world of their own (a copy of the
+  // terrain), so the lander's world, and with it every trajectory, is the same bit for bit with
+  // or without rendering. Oldest first.
+  struct Particle {
+    b2Body* body;  // owned by the particle world
+    double ttl;    // Gymnasium's time to live: starts at the engine power, fades the colour
+  };
+  const std::deque<Particle>& particles() const { return particles_; }
+  // Gymnasium's render() bookkeeping: every particle's ttl drops by 0.15, then expired ones
+  // (ttl < 0) leave from the front. Called once per drawn frame (by lander_render), so, as in
+  // Gymnasium's rgb_array mode, particles age with frames, not with steps.
+  void AgeParticles();
+
   // For benchmarks: when set, the time spent inside b2World::Step is added to *accumulator,
   // which separates the physics floor from the env's own work in the same workload.
   void set_physics_timer(std::chrono::nanoseconds* accumulator) { physics_timer_ = accumulator; }
@@ -78,6 +94,10 @@ class LunarLander {
   };
 
   void BuildWorld();
+  void CreateMoon(b2World* world) const;
+  // Gymnasium's _create_particle plus the particle's impulse, in the particle world.
+  void EmitParticle(double density, const b2Vec2& position, double ttl, const b2Vec2& impulse);
+  void RemoveExpiredParticles();
   // The env's step without the time limit; Reset runs it once as the internal step.
   void Advance(const Engines& engines, StepResult* out);
   void CountStep(StepResult* out);
@@ -97,6 +117,8 @@ class LunarLander {
   int elapsed_steps_ = 0;
   EpisodeOutcome last_outcome_ = EpisodeOutcome::kNone;
   std::chrono::nanoseconds* physics_timer_ = nullptr;
+  std::unique_ptr<b2World> particle_world_;  // only with options_.render
+  std::deque<Particle> particles_;
 };
 
 }  // namespace lander

@@ -1,0 +1,197 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+
+#include "server/render/gif_recorder.h"
+
+#include <gif_lib.h>
+
+#include <algorithm>
+#include <cstring>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+namespace lander::render {
+namespace {
+
+// One palette slot stays free for the transparent "unchanged" index.
+constexpr int kMaxColors = 255;
+// Past kMaxColors, this many of the most frequent colours keep exact palette entries.
+constexpr int kExactWhenQuantising = 127;
+
+uint32_t Key(const uint8_t* rgb) {
+  return (uint32_t{rgb[0]} << 16) | (uint32_t{rgb[1]} << 8) | rgb[2];
+}
+
+struct MapDeleter {
+  void operator()(ColorMapObject* map) const { GifFreeMapObject(map); }
+};
+
+}  // namespace
+
+Status GifRecorder::Open(const std::string& path, int width, int height, int delay_cs,
+                         std::unique_ptr<GifRecorder>* out) {
+  if (width < 1 || width > 65535 || height < 1 || height > 65535) {
+    return Status::InvalidArgument("GIF size " + std::to_string(width) + " x " +
+                                   std::to_string(height) + " is outside 1..65535");
+  }
+  if (delay_cs < 1 || delay_cs > 65535) {
+    return Status::InvalidArgument("GIF frame delay " + std::to_string(delay_cs) +
+                                   " cs is outside 1..65535 hundredths of a second");
+  }
+  int error = 0;
+  GifFileType* gif = EGifOpenFileName(path.c_str(), /*TestExistence=*/false, &error);
+  if (gif == nullptr) {
+    return Status::Internal("cannot create the GIF file " + path + ": " + GifErrorString(error));
+  }
+  std::unique_ptr<GifRecorder> recorder(new GifRecorder(path, gif, width, height, delay_cs));
+  EGifSetGifVersion(gif, /*gif89=*/true);
+  if (EGifPutScreenDesc(gif, width, height, 8, 0, nullptr) == GIF_ERROR) {
+    return recorder->GifError("writing the screen descriptor", gif->Error);
+  }
+  // The NETSCAPE2.0 extension: loop forever (count 0), as browsers expect of an animation.
+  static constexpr char kNetscape[] = "NETSCAPE2.0";
+  const unsigned char loop_forever[3] = {1, 0, 0};
+  if (EGifPutExtensionLeader(gif, APPLICATION_EXT_FUNC_CODE) == GIF_ERROR ||
+      EGifPutExtensionBlock(gif, 11, kNetscape) == GIF_ERROR ||
+      EGifPutExtensionBlock(gif, 3, loop_forever) == GIF_ERROR ||
+      EGifPutExtensionTrailer(gif) == GIF_ERROR) {
+    return recorder->GifError("writing the loop extension", gif->Error);
+  }
+  *out = std::move(recorder);
+  return Status::Ok();
+}
+
+GifRecorder::GifRecorder(std::string path, GifFileType* gif, int width, int height, int delay_cs)
+    : path_(std::move(path)), gif_(gif), width_(width), height_(height), delay_cs_(delay_cs) {
+  previous_.Resize(width, height);
+}
+
+GifRecorder::~GifRecorder() { (void)Close(); }
+
+Status GifRecorder::GifError(const std::string& what, int code) const {
+  return Status::Internal("GIF " + path_ + ": " + what + " failed: " + GifErrorString(code));
+}
+
+Status GifRecorder::AddFrame(const RgbFrame& frame) {
+  if (gif_ == nullptr) return Status::FailedPrecondition("GIF " + path_ + " is already closed");
+  if (frame.width != width_ || frame.height != height_ ||
+      frame.pixels.size() != static_cast<size_t>(width_) * height_ * 3) {
+    return Status::InvalidArgument("frame of " + std::to_string(frame.width) + " x " +
+                                   std::to_string(frame.height) + " does not fit the GIF's " +
+                                   std::to_string(width_) + " x " + std::to_string(height_));
+  }
+  const bool first = frames_ == 0;
+  // A pixel the caller did not change stays transparent: the viewer keeps what it showed.
+  auto changed = [&](int x, int y) {
+    return first || std::memcmp(frame.pixel(x, y), previous_.pixel(x, y), 3) != 0;
+  };
+
+  // The rectangle that changed (a 1 x 1 transparent patch if nothing did, to keep the timing).
+  int left = width_, top = height_, right = 0, bottom = 0;
+  for (int y = 0; y < height_; ++y) {
+    for (int x = 0; x < width_; ++x) {
+      if (!changed(x, y)) continue;
+      left = std::min(left, x);
+      right = std::max(right, x);
+      top = std::min(top, y);
+      bottom = std::max(bottom, y);
+    }
+  }
+  if (left > right) left = right = top = bottom = 0;
+  const int rect_w = right - left + 1;
+  const int rect_h = bottom - top + 1;
+
+  // The palette: every colour if they fit. Otherwise the most frequent colours stay exact (the
+  // scene's own colours: sky, ground, lander, flags, particles) and the rare rest, blends from
+  // anti-aliasing, share the other slots through giflib's median-cut quantiser.
+  std::unordered_map<uint32_t, int> counts;
+  for (int y = top; y <= bottom; ++y) {
+    for (int x = left; x <= right; ++x) {
+      if (changed(x, y)) ++counts[Key(frame.pixel(x, y))];
+    }
+  }
+  std::vector<std::pair<uint32_t, int>> by_count(counts.begin(), counts.end());
+  std::sort(by_count.begin(), by_count.end(), [](const auto& a, const auto& b) {
+    return a.second != b.second ? a.second > b.second : a.first < b.first;
+  });
+  const bool exact = static_cast<int>(by_count.size()) <= kMaxColors;
+  const int exact_colors = exact ? static_cast<int>(by_count.size()) : kExactWhenQuantising;
+  std::vector<GifColorType> palette;
+  std::unordered_map<uint32_t, GifPixelType> index;
+  for (int i = 0; i < exact_colors; ++i) {
+    const uint32_t c = by_count[i].first;
+    index[c] = static_cast<GifPixelType>(palette.size());
+    palette.push_back(GifColorType{static_cast<GifByteType>(c >> 16),
+                                   static_cast<GifByteType>(c >> 8), static_cast<GifByteType>(c)});
+  }
+  if (!exact) {
+    // One entry per rare pixel, so the quantiser weighs colours by how often they appear.
+    std::vector<GifByteType> red, green, blue;
+    std::vector<uint32_t> keys;
+    for (size_t i = exact_colors; i < by_count.size(); ++i) {
+      const uint32_t c = by_count[i].first;
+      for (int n = 0; n < by_count[i].second; ++n) {
+        red.push_back(static_cast<GifByteType>(c >> 16));
+        green.push_back(static_cast<GifByteType>(c >> 8));
+        blue.push_back(static_cast<GifByteType>(c));
+        keys.push_back(c);
+      }
+    }
+    int size = kMaxColors - exact_colors;
+    std::vector<GifColorType> rare_palette(size);
+    std::vector<GifByteType> assigned(keys.size());
+    if (GifQuantizeBuffer(static_cast<unsigned>(keys.size()), 1, &size, red.data(), green.data(),
+                          blue.data(), assigned.data(), rare_palette.data()) == GIF_ERROR) {
+      return Status::Internal("GIF " + path_ + ": colour quantisation failed");
+    }
+    for (size_t i = 0; i < keys.size(); ++i) {
+      index.emplace(keys[i], static_cast<GifPixelType>(exact_colors + assigned[i]));
+    }
+    palette.insert(palette.end(), rare_palette.begin(), rare_palette.begin() + size);
+  }
+  const int transparent = static_cast<int>(palette.size());
+  int map_size = 2;
+  while (map_size < transparent + 1) map_size *= 2;
+  palette.resize(map_size, GifColorType{0, 0, 0});
+  std::unique_ptr<ColorMapObject, MapDeleter> map(GifMakeMapObject(map_size, palette.data()));
+  if (map == nullptr) return Status::Internal("GIF " + path_ + ": out of memory for a palette");
+
+  GraphicsControlBlock gcb{};
+  gcb.DisposalMode = DISPOSE_DO_NOT;  // later frames draw over this one
+  gcb.UserInputFlag = false;
+  gcb.DelayTime = delay_cs_;
+  gcb.TransparentColor = first ? NO_TRANSPARENT_COLOR : transparent;
+  GifByteType extension[4];
+  const size_t extension_len = EGifGCBToExtension(&gcb, extension);
+  if (EGifPutExtension(gif_, GRAPHICS_EXT_FUNC_CODE, static_cast<int>(extension_len), extension) ==
+      GIF_ERROR) {
+    return GifError("writing a frame's timing", gif_->Error);
+  }
+  if (EGifPutImageDesc(gif_, left, top, rect_w, rect_h, /*Interlace=*/false, map.get()) ==
+      GIF_ERROR) {
+    return GifError("writing a frame header", gif_->Error);
+  }
+  std::vector<GifPixelType> line(rect_w);
+  for (int y = top; y <= bottom; ++y) {
+    for (int x = left; x <= right; ++x) {
+      line[x - left] =
+          changed(x, y) ? index.at(Key(frame.pixel(x, y))) : static_cast<GifPixelType>(transparent);
+    }
+    if (EGifPutLine(gif_, line.data(), rect_w) == GIF_ERROR) {
+      return GifError("writing frame pixels", gif_->Error);
+    }
+  }
+  previous_.pixels = frame.pixels;
+  ++frames_;
+  return Status::Ok();
+}
+
+Status GifRecorder::Close() {
+  if (gif_ == nullptr) return Status::Ok();
+  int error = 0;
+  const int result = EGifCloseFile(std::exchange(gif_, nullptr), &error);
+  if (result == GIF_ERROR) return GifError("closing the file", error);
+  return Status::Ok();
+}
+
+}  // namespace lander::render
