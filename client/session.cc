@@ -40,6 +40,7 @@ Status Session::Receive(v1::SessionResponse* response) {
   }
   if (!stream_->Read(response)) return Break("waiting for a reply");
   --pending_;
+  answered_any_ = true;
   switch (response->response_case()) {
     case v1::SessionResponse::kError:
       return wire::FromProto(response->error());
@@ -56,17 +57,23 @@ Status Session::Break(const char* during) {
   const grpc::Status status = stream_->Finish();
   finished_ = true;
   pending_ = 0;
-  std::string what = "session stream to " + context_.peer() + " ended while " + during + " (" +
-                     std::to_string(unanswered) + " request(s) unanswered)";
+  const std::string peer = context_.peer();
+  const std::string detail =
+      status.error_message().empty() ? "the server ended the stream" : status.error_message();
+  std::string what;
+  if (!answered_any_) {
+    what = "cannot open a session with " + peer + ": " + detail;
+  } else {
+    what = "session stream to " + peer + " broke while " + during + " (" +
+           std::to_string(unanswered) + " request(s) unanswered): " + detail;
+  }
   const auto code = status.error_code();
   if (code == grpc::StatusCode::OK || code == grpc::StatusCode::CANCELLED ||
       code == grpc::StatusCode::UNAVAILABLE) {
-    broken_ = Status::Unavailable(
-        what + ": " +
-        (status.error_message().empty() ? "server closed it" : status.error_message()) +
-        "; the session's envs are gone, make new ones (on a live server)");
+    if (answered_any_) what += "; the session's envs are gone, make new ones";
+    broken_ = Status::Unavailable(std::move(what));
   } else {
-    broken_ = Status(static_cast<StatusCode>(code), what + ": " + status.error_message());
+    broken_ = Status(static_cast<StatusCode>(code), std::move(what));
   }
   return broken_;
 }

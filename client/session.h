@@ -49,7 +49,9 @@ class Session {
 
   // Blocks for the response to the oldest unanswered request. OK with `response` filled, or
   // the in-band error of that request, or the sticky stream error. FAILED_PRECONDITION if
-  // nothing is pending.
+  // nothing is pending. There is no per-request deadline: a server that dies is seen at once
+  // (its connection closes), but a peer that vanishes without closing the connection is only
+  // detected with keepalive on (ChannelConfig::keepalive_ms).
   Status Receive(v1::SessionResponse* response);
 
   // Requests sent whose responses have not been received.
@@ -76,6 +78,7 @@ class Session {
   int pending_ = 0;
   bool writes_done_ = false;
   bool finished_ = false;
+  bool answered_any_ = false;  // distinguishes "never reached the server" from "lost it"
   Status broken_;
 };
 

@@ -367,6 +367,49 @@ TEST(RemoteVectorEnvStandaloneTest, KilledServerIsUnavailableAndStaysSo) {
   EXPECT_EQ(s.code(), StatusCode::kUnavailable) << s.ToString();
 }
 
+TEST(RemoteVectorEnvStandaloneTest, DrainingServerEndsTheSessionAsUnavailable) {
+  std::unique_ptr<ServerProcess> server;
+  ASSERT_TRUE(ServerProcess::Start({"--grace-period", "0.5"}, &server).ok());
+  ChannelConfig config;
+  config.target = server->grpc_address();
+  std::unique_ptr<RemoteVectorEnv> env;
+  ASSERT_TRUE(RemoteVectorEnv::Create(CreateLanderChannel(config), VectorEnvSpec{}, &env).ok());
+  VectorStep step;
+  ASSERT_TRUE(env->Reset(Seeded(0), &step).ok());
+  server->Signal(SIGTERM);
+  ASSERT_EQ(server->Wait(std::chrono::seconds(10)), 0);
+  Status s = env->StepDiscrete(std::vector<int32_t>{0}, &step);
+  EXPECT_EQ(s.code(), StatusCode::kUnavailable) << s.ToString();
+}
+
+TEST(RemoteVectorEnvStandaloneTest, ClientIdMetadataIsWhatTheQuotaCounts) {
+  std::unique_ptr<ServerProcess> server;
+  ASSERT_TRUE(ServerProcess::Start({"--max-envs-per-client", "4"}, &server).ok());
+  auto channel = [&](const std::string& id, int connection) {
+    ChannelConfig config;
+    config.target = server->grpc_address();
+    config.client_id = id;
+    config.connection_index = connection;
+    return CreateLanderChannel(config);
+  };
+  VectorEnvSpec four;
+  four.num_envs = 4;
+  VectorEnvSpec one;
+  std::unique_ptr<RemoteVectorEnv> a1, a2, b, anonymous1, anonymous2;
+  ASSERT_TRUE(RemoteVectorEnv::Create(channel("alice", 1), four, &a1).ok());
+  // Another connection of the same client id shares the quota...
+  Status s = RemoteVectorEnv::Create(channel("alice", 2), one, &a2);
+  EXPECT_EQ(s.code(), StatusCode::kResourceExhausted) << s.ToString();
+  // ... another id has its own ...
+  EXPECT_TRUE(RemoteVectorEnv::Create(channel("bob", 2), four, &b).ok());
+  // ... and without the metadata the server counts per peer address, i.e. per connection.
+  EXPECT_TRUE(RemoteVectorEnv::Create(channel("", 3), four, &anonymous1).ok());
+  EXPECT_TRUE(RemoteVectorEnv::Create(channel("", 4), four, &anonymous2).ok());
+  // Closing frees the quota at once.
+  ASSERT_TRUE(a1->Close().ok());
+  EXPECT_TRUE(RemoteVectorEnv::Create(channel("alice", 2), one, &a2).ok());
+}
+
 TEST(RemoteVectorEnvStandaloneTest, RoundRobinChannelSpreadsSessionsOverReplicas) {
   std::unique_ptr<ServerProcess> a, b;
   ASSERT_TRUE(ServerProcess::Start(std::vector<std::string>{}, &a).ok());
