@@ -43,7 +43,7 @@ class UnaryCall final : public grpc::ServerUnaryReactor, public Completion {
 
 std::string ClientIdOf(const grpc::CallbackServerContext& context) {
   const auto& metadata = context.client_metadata();
-  if (auto it = metadata.find(kClientIdMetadataKey); it != metadata.end()) {
+  if (auto it = metadata.find(kClientIdMetadataKey); it != metadata.end() && !it->second.empty()) {
     return std::string(it->second.data(), it->second.size());
   }
   return context.peer();

@@ -5,7 +5,7 @@
 // (see engineering notes §1: callback reactions run on only cores/2 threads). The unary RPCs
 // and the Session stream share RequestRunner, so they behave identically.
 //
-// Client identity: metadata `x-lander-client-id`, else the call's peer address.
+// Client identity: metadata `x-lander-client-id` (if non-empty), else the call's peer address.
 //
 // Thread-safety: gRPC calls the handlers from many threads; the class has no mutable state
 // besides an atomic session counter.
@@ -25,7 +25,8 @@ namespace lander::server {
 
 inline constexpr char kClientIdMetadataKey[] = "x-lander-client-id";
 
-// The client id of a call: its x-lander-client-id metadata, else its peer address.
+// The client id of a call: its x-lander-client-id metadata if non-empty, else its peer
+// address ("ipv4:127.0.0.1:54321").
 std::string ClientIdOf(const grpc::CallbackServerContext& context);
 
 class LanderServiceImpl final : public v1::LanderService::CallbackService {
