@@ -10,7 +10,9 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -121,6 +123,28 @@ TEST_F(CliTest, SpecPrintsTheServersSpec) {
   const RunResult run = RunClient(Server() + " spec");
   ASSERT_EQ(run.exit_code, 0) << run.out;
   EXPECT_NE(run.out.find("\"env_id\": \"LunarLander-v3\""), std::string::npos) << run.out;
+}
+
+TEST_F(CliTest, BenchPrintsEveryCellAndWritesJson) {
+  const std::string json_path = ::testing::TempDir() + "/client_bench.json";
+  const RunResult run = RunClient(Server() +
+                                  " bench --workers 1 --batches 1,8 --sessions 1,2 --seconds 0.05"
+                                  " --rounds 1 --warmup-seconds 0 --json " +
+                                  json_path);
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("session stream"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("remote/in-process"), std::string::npos) << run.out;
+  std::ifstream file(json_path);
+  ASSERT_TRUE(file.good());
+  const nlohmann::json json = nlohmann::json::parse(file);
+  EXPECT_GT(json["latency"]["session"]["calls"].get<int>(), 0);
+  EXPECT_GT(json["latency"]["unary"]["p50_us"].get<double>(), 0.0);
+  ASSERT_EQ(json["throughput"].size(), 4u);
+  for (const auto& row : json["throughput"]) {
+    EXPECT_GT(row["remote_env_steps_per_s"].get<double>(), 0.0) << row.dump();
+    EXPECT_GT(row["remote_pipelined_env_steps_per_s"].get<double>(), 0.0) << row.dump();
+    EXPECT_GT(row["in_process_env_steps_per_s"].get<double>(), 0.0) << row.dump();
+  }
 }
 
 TEST(CliStandaloneTest, HealthExitsNonZeroWithoutAServer) {
