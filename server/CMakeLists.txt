@@ -13,7 +13,7 @@ add_library(lander_service STATIC
 )
 target_include_directories(lander_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lander_service PUBLIC
-  lander_sim lander_proto gRPC::grpc++ protobuf::libprotobuf
+  lander_sim lander_render lander_proto gRPC::grpc++ protobuf::libprotobuf
   prometheus-cpp::core spdlog::spdlog)
 
 add_executable(lander-server main.cc)

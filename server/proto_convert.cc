@@ -121,7 +121,7 @@ void FillSpec(const ServerLimits& limits, v1::Spec* spec) {
   spec->clear_capabilities();
   for (const char* c :
        {"session", "continuous", "wind", "autoreset_next_step", "autoreset_same_step",
-        "autoreset_disabled", "reset_mask", "per_env_seeds", "lease"}) {
+        "autoreset_disabled", "reset_mask", "per_env_seeds", "lease", "render_png", "render_rgb"}) {
     spec->add_capabilities(c);
   }
   spec->set_max_envs_per_vector(limits.max_envs_per_vector);

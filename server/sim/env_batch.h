@@ -37,6 +37,8 @@ class EnvBatch {
 
   const VectorEnvSpec& spec() const { return spec_; }
   int num_envs() const { return spec_.num_envs; }
+  // Env `index` (0 <= index < num_envs()), e.g. to draw it. Not while a request runs.
+  LunarLander* env(int index) { return envs_[index].get(); }
 
   // Checks a reset request: seeds count, mask size. Then records it for ResetRange.
   Status PrepareReset(const ResetArgs& args);

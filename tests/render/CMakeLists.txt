@@ -9,3 +9,9 @@ target_link_libraries(render_tests PRIVATE lander_render lander_sim box2d::box2d
                                            nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(render_tests PRIVATE LANDER_TEST_DATA_DIR="${LANDER_TEST_DATA_DIR}")
 gtest_discover_tests(render_tests PROPERTIES LABELS unit)
+
+# The Render RPC over a real lander-server on loopback (unary and Session).
+add_executable(render_rpc_tests render_rpc_test.cc)
+target_link_libraries(render_rpc_tests PRIVATE lander_render lander_test_support lander_proto
+                                               gRPC::grpc++ GTest::gtest_main)
+gtest_discover_tests(render_rpc_tests PROPERTIES LABELS integration TIMEOUT 120)

@@ -621,8 +621,8 @@ TEST_F(WireContractTest, RenderErrors) {
   EXPECT_EQ(render(drawn, 2).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(render(drawn, -1).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   status = render(drawn, 1);
-  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNIMPLEMENTED);
-  EXPECT_NE(status.error_message().find("rendering is not built yet"), std::string::npos);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_NE(status.error_message().find("before reset"), std::string::npos);
   EXPECT_EQ(render(12345, 0).error_code(), grpc::StatusCode::NOT_FOUND);
   // The vector is not left busy by a failed render.
   ResetOk(drawn);
