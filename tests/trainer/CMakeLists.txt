@@ -3,3 +3,13 @@
 add_executable(trainer_nn_test nn_test.cc)
 target_link_libraries(trainer_nn_test PRIVATE lander_nn GTest::gtest_main)
 gtest_discover_tests(trainer_nn_test PROPERTIES LABELS unit)
+
+# In-process: scripted envs and the real simulator, tiny budgets (seconds in all).
+add_executable(trainer_unit_test
+  checkpoint_test.cc
+  ppo_test.cc
+  rollout_test.cc
+  train_test.cc
+)
+target_link_libraries(trainer_unit_test PRIVATE lander_trainer lander_test_support GTest::gtest_main)
+gtest_discover_tests(trainer_unit_test PROPERTIES LABELS unit)

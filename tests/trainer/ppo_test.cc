@@ -1,0 +1,237 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// PPO pieces on scripted envs: truncations bootstrap from V(final observation) and
+// terminations do not, episode accounting, both presets learn a one-step bandit, and an
+// algorithm restored from a checkpoint continues exactly.
+
+#include "trainer/ppo.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tests/trainer/fake_env.h"
+#include "trainer/article.h"
+
+namespace lander::trainer {
+namespace {
+
+using testing::ScriptedEnv;
+using testing::ScriptedEnvConfig;
+
+PpoConfig SmallConfig() {
+  PpoConfig c;
+  c.num_envs = 2;
+  c.rollout_steps = 6;
+  c.minibatches = 1;
+  c.epochs = 1;
+  c.hidden = {16};
+  return c;
+}
+
+float ValueOf(FastPpo* ppo, const std::vector<float>& obs) {
+  Matrix<float> x = Eigen::Map<const Matrix<float>>(obs.data(), 8, 1);
+  Matrix<float> v;
+  ppo->agent().Value(x, nn::Mode::kEval, nullptr, &v);
+  return v(0, 0);
+}
+
+void CheckBootstrap(bool truncate) {
+  const PpoConfig config = SmallConfig();
+  FastPpo ppo(config, /*continuous=*/false, /*seed=*/3);
+  ScriptedEnvConfig env_config{.num_envs = 2, .episode_length = 5, .truncate = truncate};
+  ScriptedEnv env(env_config);
+  VectorStep first;
+  ASSERT_TRUE(env.Reset({}, &first).ok());
+  ppo.Begin(first);
+  IterationResult result;
+  ASSERT_TRUE(ppo.Collect(&env, &result).ok());
+
+  const Rollout& ro = ppo.rollout();
+  EXPECT_EQ(result.env_steps, 12);
+  ASSERT_EQ(result.episodes.size(), 2u);
+  for (const FinishedEpisode& e : result.episodes) {
+    EXPECT_EQ(e.length, 5);
+    EXPECT_DOUBLE_EQ(e.episode_return, 5.0);
+    EXPECT_EQ(e.iteration_steps, 10);  // both ended on the 5th step of 2 envs
+  }
+  for (int t = 0; t < 6; ++t) {
+    for (int e = 0; e < 2; ++e) {
+      const int i = t * 2 + e;
+      EXPECT_EQ(ro.episode_end[i], t == 4) << t;
+      // Step 5 starts a new episode: its observation is the reset one.
+      const std::vector<float> expected = ScriptedEnv::ObservationAt(t == 5 ? 0 : t, e);
+      EXPECT_EQ(ro.observations(0, i), expected[0]) << t;
+      EXPECT_EQ(ro.observations(1, i), expected[1]) << t;
+      float reward = 1.0f;
+      if (t == 4 && truncate) {
+        // The time limit cut the episode: bootstrap from V(s_final), s_final = obs at t = 5.
+        reward +=
+            static_cast<float>(config.gamma) * ValueOf(&ppo, ScriptedEnv::ObservationAt(5, e));
+      }
+      EXPECT_FLOAT_EQ(ro.rewards[i], reward) << "t " << t << " env " << e;
+    }
+  }
+  // Returns are advantages plus values (GAE's definition).
+  for (int i = 0; i < ro.size(); ++i) {
+    EXPECT_NEAR(ro.returns[i], ro.advantages[i] + ro.values[i], 1e-5);
+  }
+}
+
+TEST(FastPpoTest, TruncationBootstrapsFromTheFinalObservation) { CheckBootstrap(true); }
+TEST(FastPpoTest, TerminationDoesNotBootstrap) { CheckBootstrap(false); }
+
+TEST(FastPpoTest, RejectsEnvsWithoutSameStepAutoreset) {
+  FastPpo ppo(SmallConfig(), false, 1);
+  class NextStepEnv : public VectorEnv {
+   public:
+    NextStepEnv() { spec_.num_envs = 2; }
+    const VectorEnvSpec& spec() const override { return spec_; }
+    Status Reset(const ResetArgs&, VectorStep*) override { return Status::Ok(); }
+    Status StepDiscrete(std::span<const int32_t>, VectorStep*) override { return Status::Ok(); }
+    Status StepContinuous(std::span<const float>, VectorStep*) override { return Status::Ok(); }
+    VectorEnvSpec spec_;
+  } env;
+  VectorStep first;
+  first.Resize(2);
+  ppo.Begin(first);
+  IterationResult r;
+  EXPECT_EQ(ppo.Iterate(&env, &r).code(), StatusCode::kFailedPrecondition);
+}
+
+TEST(FastPpoTest, ValidateRejectsMinibatchesThatDoNotDivideTheBatch) {
+  PpoConfig c;
+  c.num_envs = 3;
+  c.rollout_steps = 5;
+  c.minibatches = 4;
+  EXPECT_EQ(ValidatePpoConfig(c).code(), StatusCode::kInvalidArgument);
+  EXPECT_TRUE(ValidatePpoConfig(PpoConfig()).ok());
+}
+
+// Action 2 pays 1, the others 0: the policy must come to prefer it.
+double ProbabilityOfBestAction(Algorithm* algorithm) {
+  const std::vector<float> o = ScriptedEnv::ObservationAt(3, 0);
+  const Matrix<float> obs = Eigen::Map<const Matrix<float>>(o.data(), 8, 1);
+  nn::Tape<float> tape;
+  const Matrix<float>& logits =
+      algorithm->agent().actor().Forward(obs, nn::Mode::kEval, nullptr, &tape);
+  const Eigen::ArrayXf p = (logits.col(0).array() - logits.col(0).maxCoeff()).exp();
+  return p(2) / p.sum();
+}
+
+TEST(FastPpoTest, LearnsADiscreteBandit) {
+  PpoConfig c;
+  c.num_envs = 4;
+  c.rollout_steps = 32;
+  c.minibatches = 2;
+  c.epochs = 4;
+  c.learning_rate = 3e-3;
+  c.anneal_learning_rate = false;
+  c.hidden = {32};
+  FastPpo ppo(c, false, 7);
+  ScriptedEnv env(
+      {.num_envs = 4, .episode_length = 8, .reward = [](double a) { return a == 2 ? 1.0 : 0.0; }});
+  VectorStep first;
+  ASSERT_TRUE(env.Reset({}, &first).ok());
+  ppo.Begin(first);
+  EXPECT_NEAR(ProbabilityOfBestAction(&ppo), 0.25, 0.05);  // near-uniform at the start
+  for (int i = 0; i < 25; ++i) {
+    IterationResult r;
+    ASSERT_TRUE(ppo.Iterate(&env, &r).ok());
+  }
+  EXPECT_GT(ProbabilityOfBestAction(&ppo), 0.9);
+}
+
+TEST(FastPpoTest, LearnsAContinuousBandit) {
+  PpoConfig c;
+  c.num_envs = 4;
+  c.rollout_steps = 32;
+  c.minibatches = 2;
+  c.epochs = 4;
+  c.learning_rate = 3e-3;
+  c.anneal_learning_rate = false;
+  c.entropy_coef = 0;
+  c.hidden = {32};
+  FastPpo ppo(c, /*continuous=*/true, 7);
+  ScriptedEnv env({.num_envs = 4, .episode_length = 8, .continuous = true, .reward = [](double a) {
+                     return -(a - 0.5) * (a - 0.5);
+                   }});
+  VectorStep first;
+  ASSERT_TRUE(env.Reset({}, &first).ok());
+  ppo.Begin(first);
+  for (int i = 0; i < 100; ++i) {
+    IterationResult r;
+    ASSERT_TRUE(ppo.Iterate(&env, &r).ok());
+  }
+  const std::vector<float> o = ScriptedEnv::ObservationAt(2, 1);
+  const Matrix<float> obs = Eigen::Map<const Matrix<float>>(o.data(), 8, 1);
+  ActionBatch act;
+  ppo.agent().Act(obs, nn::Mode::kEval, /*deterministic=*/true, false, nullptr, &act);
+  EXPECT_NEAR(act.continuous(0, 0), 0.5, 0.15);
+  EXPECT_LT(ppo.agent().log_std().value(0, 0), 0.0);  // it grew more certain
+}
+
+TEST(ArticlePpoTest, LearnsADiscreteBanditOneEpisodePerUpdate) {
+  ArticlePpo article(ArticleConfig(), 5);
+  ScriptedEnv env(
+      {.num_envs = 1, .episode_length = 20, .reward = [](double a) { return a == 2 ? 1.0 : 0.0; }});
+  VectorStep first;
+  ASSERT_TRUE(env.Reset({}, &first).ok());
+  article.Begin(first);
+  for (int i = 0; i < 60; ++i) {
+    IterationResult r;
+    ASSERT_TRUE(article.Iterate(&env, &r).ok());
+    ASSERT_EQ(r.episodes.size(), 1u);  // one update per finished episode
+    ASSERT_EQ(r.episodes[0].length, 20);
+    ASSERT_TRUE(r.updated);
+  }
+  EXPECT_GT(ProbabilityOfBestAction(&article), 0.6);
+}
+
+TEST(FastPpoTest, RestoredAlgorithmContinuesExactly) {
+  PpoConfig c = SmallConfig();
+  FastPpo a(c, false, 11);
+  ScriptedEnv env_a({.num_envs = 2});
+  VectorStep first;
+  ASSERT_TRUE(env_a.Reset({}, &first).ok());
+  a.Begin(first);
+  for (int i = 0; i < 3; ++i) {
+    IterationResult r;
+    ASSERT_TRUE(a.Iterate(&env_a, &r).ok());
+  }
+  Checkpoint checkpoint;
+  a.Save(&checkpoint);
+  FastPpo b(c, false, /*seed=*/999);
+  ASSERT_TRUE(b.Restore(checkpoint).ok());
+  // Same weights, same RNG: the same next iteration from the same env state.
+  ScriptedEnv env_b({.num_envs = 2});
+  ScriptedEnv env_c({.num_envs = 2});
+  ASSERT_TRUE(env_b.Reset({}, &first).ok());
+  ASSERT_TRUE(env_c.Reset({}, &first).ok());
+  a.Begin(first);
+  b.Begin(first);
+  IterationResult ra, rb;
+  ASSERT_TRUE(a.Iterate(&env_b, &ra).ok());
+  ASSERT_TRUE(b.Iterate(&env_c, &rb).ok());
+  EXPECT_EQ(a.rollout().discrete, b.rollout().discrete);
+  EXPECT_EQ(ra.update.policy_loss, rb.update.policy_loss);
+  EXPECT_EQ(ra.update.value_loss, rb.update.value_loss);
+  auto pa = a.agent().named_parameters(), pb = b.agent().named_parameters();
+  for (size_t i = 0; i < pa.size(); ++i) EXPECT_EQ(pa[i].second->value, pb[i].second->value);
+}
+
+TEST(FastPpoTest, RestoreRejectsAMismatchedNetwork) {
+  PpoConfig small = SmallConfig();
+  FastPpo a(small, false, 1);
+  Checkpoint checkpoint;
+  a.Save(&checkpoint);
+  PpoConfig wide = small;
+  wide.hidden = {32};
+  FastPpo b(wide, false, 1);
+  const Status s = b.Restore(checkpoint);
+  EXPECT_EQ(s.code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(s.message().find("actor/0/weight"), std::string::npos) << s.ToString();
+}
+
+}  // namespace
+}  // namespace lander::trainer

@@ -1,0 +1,384 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// The training loop on in-process envs with tiny budgets: reproducibility, resume, recovery
+// from env failures, stop requests, output files, metrics (checked by promtool) and eval.
+
+#include "trainer/train.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "tests/support/metrics_scrape.h"
+#include "tests/trainer/fake_env.h"
+#include "trainer/evaluate.h"
+
+namespace lander::trainer {
+namespace {
+
+namespace fs = std::filesystem;
+
+class TrainTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("lander_train_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    local_ = MakeLocalEnvFactory(1);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // 4 envs x 64 steps per update: 256 env steps an iteration, a few ms each.
+  TrainOptions Tiny(const std::string& sub = "") {
+    TrainOptions o;
+    o.fast.num_envs = 4;
+    o.fast.rollout_steps = 64;
+    o.fast.minibatches = 2;
+    o.fast.epochs = 2;
+    o.fast.hidden = {32, 32};
+    o.seed = 5;
+    o.max_env_steps = 6 * 256;
+    o.log_every = 0;
+    o.progress_every_seconds = 1000;
+    o.plot = false;
+    o.out = &sink_;
+    if (!sub.empty()) o.output_dir = (dir_ / sub).string();
+    return o;
+  }
+
+  static void ExpectSameHistory(const History& a, const History& b) {
+    ASSERT_EQ(a.episodes().size(), b.episodes().size());
+    for (size_t i = 0; i < a.episodes().size(); ++i) {
+      EXPECT_EQ(a.episodes()[i].episode_return, b.episodes()[i].episode_return) << i;
+      EXPECT_EQ(a.episodes()[i].length, b.episodes()[i].length) << i;
+      EXPECT_EQ(a.episodes()[i].env_steps, b.episodes()[i].env_steps) << i;
+    }
+    ASSERT_EQ(a.updates().size(), b.updates().size());
+    for (size_t i = 0; i < a.updates().size(); ++i) {
+      EXPECT_EQ(a.updates()[i].stats.policy_loss, b.updates()[i].stats.policy_loss) << i;
+      EXPECT_EQ(a.updates()[i].stats.value_loss, b.updates()[i].stats.value_loss) << i;
+      EXPECT_EQ(a.updates()[i].stats.approx_kl, b.updates()[i].stats.approx_kl) << i;
+    }
+  }
+
+  fs::path dir_;
+  std::unique_ptr<EnvFactory> local_;
+  std::ostringstream sink_;
+};
+
+TEST_F(TrainTest, SameSeedSameHistoryOtherSeedDifferent) {
+  TrainResult a, b, c;
+  ASSERT_TRUE(Train(Tiny(), local_.get(), nullptr, nullptr, &a).ok());
+  ASSERT_TRUE(Train(Tiny(), local_.get(), nullptr, nullptr, &b).ok());
+  ASSERT_GT(a.history.episodes().size(), 5u);
+  EXPECT_EQ(a.updates, 6);
+  EXPECT_EQ(a.env_steps, 6 * 256);
+  ExpectSameHistory(a.history, b.history);
+  TrainOptions other = Tiny();
+  other.seed = 6;
+  ASSERT_TRUE(Train(other, local_.get(), nullptr, nullptr, &c).ok());
+  EXPECT_NE(a.history.episodes()[0].episode_return, c.history.episodes()[0].episode_return);
+}
+
+TEST_F(TrainTest, ArticlePresetIsReproducibleAndCountsOneUpdatePerEpisode) {
+  TrainOptions o = Tiny();
+  o.preset = kPresetArticle;
+  o.max_env_steps = 0;
+  o.max_episodes = 4;
+  TrainResult a, b;
+  ASSERT_TRUE(Train(o, local_.get(), nullptr, nullptr, &a).ok());
+  ASSERT_TRUE(Train(o, local_.get(), nullptr, nullptr, &b).ok());
+  EXPECT_EQ(a.episodes, 4);
+  EXPECT_EQ(a.updates, 4);
+  int64_t steps = 0;
+  for (const EpisodeRow& e : a.history.episodes()) steps += e.length;
+  EXPECT_EQ(a.env_steps, steps);
+  ExpectSameHistory(a.history, b.history);
+}
+
+TEST_F(TrainTest, WritesCheckpointCsvAndPlot) {
+  TrainOptions o = Tiny("run");
+  o.plot = true;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, local_.get(), nullptr, nullptr, &r).ok());
+  EXPECT_EQ(r.checkpoint_path, (dir_ / "run" / "checkpoint.bin").string());
+  Checkpoint c;
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &c).ok());
+  EXPECT_EQ(c.header["counters"]["updates"], 6);
+
+  std::ifstream episodes(dir_ / "run" / "episodes.csv");
+  std::string line;
+  std::getline(episodes, line);
+  EXPECT_EQ(line, "episode,env_steps,return,length,mean100");
+  size_t rows = 0;
+  while (std::getline(episodes, line)) ++rows;
+  EXPECT_EQ(rows, r.history.episodes().size());
+  std::ifstream updates(dir_ / "run" / "updates.csv");
+  rows = 0;
+  while (std::getline(updates, line)) ++rows;
+  EXPECT_EQ(rows, 1u + 6u);
+
+  std::ifstream png(dir_ / "run" / "training.png", std::ios::binary);
+  char magic[8] = {};
+  png.read(magic, 8);
+  EXPECT_EQ(std::string(magic + 1, 3), "PNG");
+  EXPECT_GT(fs::file_size(dir_ / "run" / "training.png"), 10000u);
+}
+
+TEST_F(TrainTest, ResumeRestoresStateAndContinuesTheCounts) {
+  TrainOptions first = Tiny("run");
+  first.max_env_steps = 3 * 256;
+  TrainResult a;
+  ASSERT_TRUE(Train(first, local_.get(), nullptr, nullptr, &a).ok());
+  Checkpoint saved;
+  ASSERT_TRUE(ReadCheckpoint(a.checkpoint_path, &saved).ok());
+
+  // Resuming with the budget already spent changes nothing: state survives the round trip.
+  TrainOptions same = Tiny("run");
+  same.max_env_steps = 3 * 256;
+  same.resume_from = a.checkpoint_path;
+  same.seed = 999;  // ignored: the checkpoint's seed wins
+  TrainResult b;
+  ASSERT_TRUE(Train(same, local_.get(), nullptr, nullptr, &b).ok());
+  EXPECT_EQ(b.updates, 3);
+  Checkpoint again;
+  ASSERT_TRUE(ReadCheckpoint(b.checkpoint_path, &again).ok());
+  ASSERT_EQ(again.tensors.size(), saved.tensors.size());
+  for (const auto& [name, m] : saved.tensors) EXPECT_EQ(again.tensors.at(name), m) << name;
+  EXPECT_EQ(again.header["seed"], 5);
+  EXPECT_EQ(again.header["adam_steps"], saved.header["adam_steps"]);
+
+  // Now train on to 6 updates.
+  TrainOptions more = Tiny("run");
+  more.resume_from = a.checkpoint_path;
+  TrainResult c;
+  ASSERT_TRUE(Train(more, local_.get(), nullptr, nullptr, &c).ok());
+  EXPECT_EQ(c.updates, 6);
+  EXPECT_EQ(c.env_steps, 6 * 256);
+  ASSERT_GE(c.history.episodes().size(), a.history.episodes().size());
+  for (size_t i = 0; i < a.history.episodes().size(); ++i) {
+    EXPECT_EQ(c.history.episodes()[i].episode_return, a.history.episodes()[i].episode_return);
+  }
+  EXPECT_EQ(c.history.updates().size(), 6u);
+  Checkpoint last;
+  ASSERT_TRUE(ReadCheckpoint(c.checkpoint_path, &last).ok());
+  EXPECT_NE(last.tensors.at("actor/0/weight"), saved.tensors.at("actor/0/weight"));
+}
+
+TEST_F(TrainTest, ResumeFromACorruptCheckpointIsAClearError) {
+  fs::create_directories(dir_);
+  std::ofstream(dir_ / "bad.bin") << "LANDERCK garbage";
+  TrainOptions o = Tiny();
+  o.resume_from = (dir_ / "bad.bin").string();
+  TrainResult r;
+  const Status s = Train(o, local_.get(), nullptr, nullptr, &r);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("bad.bin"), std::string::npos) << s.ToString();
+}
+
+TEST_F(TrainTest, RecoversFromAnEnvFailureByDiscardingThePartialRollout) {
+  // The first envs break 100 step calls in (inside the second rollout), and the next two attempts
+  // to make envs are refused, as while a server restarts.
+  testing::FlakyEnvFactory flaky(local_.get(), /*fail_generation=*/0, /*fail_after_steps=*/100,
+                                 /*refuse_makes=*/2);
+  TrainerMetrics metrics(kPresetFast);
+  TrainOptions o = Tiny();
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &flaky, &metrics, nullptr, &r).ok());
+  EXPECT_EQ(r.env_failures, 1);
+  EXPECT_EQ(flaky.makes(), 4);  // the first, two refused, the one that worked
+  EXPECT_EQ(r.updates, 6);
+  EXPECT_EQ(r.env_steps, 6 * 256);  // the 100 steps of the broken rollout are not counted
+  auto families = metrics.registry().Collect();
+  double failures = -1;
+  for (const auto& f : families) {
+    if (f.name == "lander_trainer_env_failures_total") failures = f.metric[0].counter.value;
+  }
+  EXPECT_EQ(failures, 1);
+}
+
+TEST_F(TrainTest, NonRetryableEnvErrorStopsTrainingButSavesACheckpoint) {
+  class RefusingFactory : public EnvFactory {
+   public:
+    Status Make(const EnvOptions&, int, std::unique_ptr<VectorEnv>*) override {
+      return Status(StatusCode::kPermissionDenied, "no token");
+    }
+    std::string Describe() const override { return "refusing"; }
+  } refusing;
+  TrainOptions o = Tiny("run");
+  TrainResult r;
+  const Status s = Train(o, &refusing, nullptr, nullptr, &r);
+  EXPECT_EQ(s.code(), StatusCode::kPermissionDenied);
+  EXPECT_TRUE(fs::exists(dir_ / "run" / "checkpoint.bin"));
+}
+
+TEST_F(TrainTest, GivesUpAfterTheRetryTimeout) {
+  testing::FlakyEnvFactory flaky(local_.get(), 0, 10, /*refuse_makes=*/1000000);
+  TrainOptions o = Tiny();
+  o.retry_timeout_seconds = 0.3;
+  TrainResult r;
+  const Status s = Train(o, &flaky, nullptr, nullptr, &r);
+  EXPECT_EQ(s.code(), StatusCode::kUnavailable);
+  EXPECT_NE(s.message().find("gave up"), std::string::npos) << s.ToString();
+}
+
+TEST_F(TrainTest, StopRequestSavesACheckpointAndReturnsInterrupted) {
+  std::atomic<bool> stop{false};
+  testing::SteppingHookFactory hook(local_.get(), [&](int64_t steps) {
+    if (steps == 64 * 2 + 10) stop = true;  // inside the third rollout
+  });
+  TrainOptions o = Tiny("run");
+  o.max_env_steps = 0;  // would run for ever
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &hook, nullptr, &stop, &r).ok());
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.updates, 3);  // the rollout in progress finishes; nothing after it
+  Checkpoint c;
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &c).ok());
+  EXPECT_EQ(c.header["counters"]["updates"], 3);
+}
+
+TEST_F(TrainTest, StopsWhenSolved) {
+  // A scripted env that pays 250 per episode: solved as soon as 100 episodes are in.
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  TrainOptions o = Tiny();
+  o.max_env_steps = 0;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
+  EXPECT_TRUE(r.solved);
+  EXPECT_EQ(r.solved_at_episode, 100);
+  EXPECT_EQ(r.solved_at_env_steps, 5 * 100);  // 4 envs finish together every 5 steps
+  EXPECT_EQ(r.env_steps, 2 * 256);            // it stops after that iteration
+}
+
+TEST_F(TrainTest, PrintsTheArticleEpochLineAndProgress) {
+  TrainOptions o = Tiny();
+  o.log_every = 2;
+  o.progress_every_seconds = 0;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, local_.get(), nullptr, nullptr, &r).ok());
+  const std::string text = sink_.str();
+  const EpisodeRow& second = r.history.episodes()[1];
+  char expected[128];
+  std::snprintf(expected, sizeof(expected), "Epoch: 2, Reward: %.1f, Mean of last 100: %.1f",
+                second.episode_return, second.mean100);
+  EXPECT_NE(text.find(expected), std::string::npos) << text;
+  EXPECT_NE(text.find("[fast] episodes"), std::string::npos) << text;
+  EXPECT_NE(text.find("steps/s"), std::string::npos);
+}
+
+TEST_F(TrainTest, MetricsEndpointPassesPromtool) {
+  std::unique_ptr<TrainerMetrics> metrics;
+  ASSERT_TRUE(TrainerMetrics::Serve("127.0.0.1:0", kPresetFast, &metrics).ok());
+  TrainResult r;
+  ASSERT_TRUE(Train(Tiny("run"), local_.get(), metrics.get(), nullptr, &r).ok());
+  std::string body;
+  ASSERT_TRUE(lander::testing::ScrapeMetrics(metrics->address(), &body).ok());
+  using lander::testing::FindSample;
+  EXPECT_EQ(FindSample(body, "lander_trainer_env_steps_total"), 6 * 256);
+  EXPECT_EQ(FindSample(body, "lander_trainer_updates_total"), 6);
+  EXPECT_EQ(FindSample(body, "lander_trainer_episodes_total"),
+            static_cast<double>(r.history.episodes().size()));
+  EXPECT_EQ(FindSample(body, "lander_trainer_episode_return"),
+            r.history.episodes().back().episode_return);
+  EXPECT_NEAR(*FindSample(body, "lander_trainer_episode_return_mean100"), r.mean100, 1e-6);
+  EXPECT_EQ(FindSample(body, "lander_trainer_info{preset=\"fast\"}"), 1);
+  EXPECT_EQ(FindSample(body, "lander_trainer_checkpoints_total"), 1);
+  for (const char* name : {"lander_trainer_policy_loss", "lander_trainer_value_loss",
+                           "lander_trainer_entropy", "lander_trainer_approx_kl",
+                           "lander_trainer_clip_fraction", "lander_trainer_explained_variance",
+                           "lander_trainer_learning_rate", "lander_trainer_steps_per_second",
+                           "lander_trainer_env_failures_total", "lander_trainer_solved"}) {
+    EXPECT_TRUE(FindSample(body, name).has_value()) << name;
+  }
+  EXPECT_GT(*FindSample(body, "lander_trainer_entropy"), 0.5);  // 4 actions, early in training
+  EXPECT_GT(*FindSample(body, "lander_trainer_steps_per_second"), 0);
+
+  const fs::path scrape = dir_ / "scrape.txt";
+  std::ofstream(scrape) << body;
+  const std::string command = "promtool check metrics < " + scrape.string() + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char buf[256];
+  while (std::fgets(buf, sizeof(buf), pipe) != nullptr) output += buf;
+  const int rc = ::pclose(pipe);
+  EXPECT_EQ(rc, 0) << "promtool says:\n" << output;
+}
+
+TEST_F(TrainTest, MetricsAddressInUseIsAClearError) {
+  std::unique_ptr<TrainerMetrics> first, second;
+  ASSERT_TRUE(TrainerMetrics::Serve("127.0.0.1:0", kPresetFast, &first).ok());
+  const Status s = TrainerMetrics::Serve(first->address(), kPresetFast, &second);
+  EXPECT_EQ(s.code(), StatusCode::kUnavailable);
+  EXPECT_NE(s.message().find(first->address()), std::string::npos);
+}
+
+TEST_F(TrainTest, EvalPrintsEveryTestEpisodeAndASummary) {
+  TrainResult r;
+  ASSERT_TRUE(Train(Tiny("run"), local_.get(), nullptr, nullptr, &r).ok());
+  for (bool deterministic : {false, true}) {
+    std::ostringstream out;
+    EvalOptions e{.checkpoint = r.checkpoint_path,
+                  .episodes = 3,
+                  .deterministic = deterministic,
+                  .seed = 42,
+                  .out = &out};
+    EvalResult result;
+    ASSERT_TRUE(Evaluate(e, local_.get(), &result).ok());
+    ASSERT_EQ(result.returns.size(), 3u);
+    for (int i = 0; i < 3; ++i) {
+      char line[96];
+      std::snprintf(line, sizeof(line), "Test Episode %d, Total Reward: %.2f", i + 1,
+                    result.returns[i]);
+      EXPECT_NE(out.str().find(line), std::string::npos) << out.str();
+    }
+    EXPECT_NE(out.str().find(deterministic ? "deterministic episodes" : "stochastic episodes"),
+              std::string::npos);
+    // The same seed gives the same episodes.
+    EvalResult again;
+    std::ostringstream ignored;
+    e.out = &ignored;
+    ASSERT_TRUE(Evaluate(e, local_.get(), &again).ok());
+    EXPECT_EQ(again.returns, result.returns);
+  }
+}
+
+TEST_F(TrainTest, ContinuousLanderTrainsAndEvaluates) {
+  TrainOptions o = Tiny("run");
+  o.env.continuous = true;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, local_.get(), nullptr, nullptr, &r).ok());
+  Checkpoint c;
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &c).ok());
+  EXPECT_EQ(c.tensors.count("log_std"), 1u);
+  std::ostringstream out;
+  EvalResult result;
+  ASSERT_TRUE(
+      Evaluate({.checkpoint = r.checkpoint_path, .episodes = 2, .out = &out}, local_.get(), &result)
+          .ok());
+  EXPECT_EQ(result.returns.size(), 2u);
+}
+
+TEST_F(TrainTest, RejectsBadOptions) {
+  TrainResult r;
+  TrainOptions o = Tiny();
+  o.preset = "slow";
+  EXPECT_EQ(Train(o, local_.get(), nullptr, nullptr, &r).code(), StatusCode::kInvalidArgument);
+  o = Tiny();
+  o.preset = kPresetArticle;
+  o.env.continuous = true;
+  EXPECT_EQ(Train(o, local_.get(), nullptr, nullptr, &r).code(), StatusCode::kInvalidArgument);
+  o = Tiny();
+  o.env.gravity = 5;
+  EXPECT_EQ(Train(o, local_.get(), nullptr, nullptr, &r).code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace lander::trainer

@@ -1,0 +1,84 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// Learner throughput of the fast preset's PPO update: the epochs of shuffled minibatch steps
+// (gather, actor and critic forward, losses, backward, gradient clipping, Adam) over one
+// rollout, on the calling thread only. Prints sample-gradients per second, i.e. samples times
+// epochs divided by the update's wall-clock time; the rollout is filled with random data of
+// the right shapes, since the arithmetic does not depend on the values.
+//
+//   learner_bench [--envs 16] [--rollout-steps 128] [--epochs 10] [--minibatches 4]
+//                 [--hidden 64,64] [--updates 30] [--continuous]
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <sstream>
+#include <vector>
+
+#include "trainer/ppo.h"
+
+int main(int argc, char** argv) {
+  using lander::trainer::FastPpo;
+  using lander::trainer::PpoConfig;
+  PpoConfig config;
+  int updates = 30;
+  bool continuous = false;
+  std::string hidden = "64,64";
+  CLI::App app{"PPO learner throughput (one thread)"};
+  app.add_option("--envs", config.num_envs)->capture_default_str();
+  app.add_option("--rollout-steps", config.rollout_steps)->capture_default_str();
+  app.add_option("--epochs", config.epochs)->capture_default_str();
+  app.add_option("--minibatches", config.minibatches)->capture_default_str();
+  app.add_option("--hidden", hidden)->capture_default_str();
+  app.add_option("--updates", updates, "timed updates (after 2 warm-up ones)")
+      ->capture_default_str();
+  app.add_flag("--continuous", continuous);
+  CLI11_PARSE(app, argc, argv);
+  config.hidden.clear();
+  std::stringstream widths(hidden);
+  for (std::string w; std::getline(widths, w, ',');) config.hidden.push_back(std::stoi(w));
+  if (const lander::Status s = lander::trainer::ValidatePpoConfig(config); !s.ok()) {
+    std::fprintf(stderr, "%s\n", s.ToString().c_str());
+    return 2;
+  }
+
+  FastPpo ppo(config, continuous, 1);
+  lander::trainer::Rollout& ro = *ppo.mutable_rollout();
+  std::mt19937_64 rng(2);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  std::uniform_int_distribution<int> action(0, 3);
+  for (int i = 0; i < ro.observations.size(); ++i) ro.observations.data()[i] = normal(rng);
+  for (int32_t& a : ro.discrete) a = action(rng);
+  for (int i = 0; i < ro.continuous.size(); ++i) ro.continuous.data()[i] = normal(rng);
+  for (int i = 0; i < ro.size(); ++i) {
+    ro.log_probs[i] = continuous ? -2.0f : -1.386f;  // about the initial policy's
+    ro.advantages[i] = normal(rng);
+    ro.returns[i] = normal(rng);
+    ro.values[i] = normal(rng);
+  }
+
+  for (int i = 0; i < 2; ++i) ppo.Update();
+  std::vector<double> seconds;
+  for (int i = 0; i < updates; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    ppo.Update();
+    seconds.push_back(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  std::sort(seconds.begin(), seconds.end());
+  const double median = seconds[seconds.size() / 2];
+  const double best = seconds.front();
+  const double sample_gradients = static_cast<double>(ro.size()) * config.epochs;
+  const int minibatch = ro.size() / config.minibatches;
+  std::printf(
+      "PPO update, %s MLP %s (actor + critic), %d samples x %d epochs, minibatch %d, "
+      "1 thread\n",
+      continuous ? "continuous" : "discrete", hidden.c_str(), ro.size(), config.epochs, minibatch);
+  std::printf("  update time: median %.2f ms, best %.2f ms (%d updates)\n", median * 1e3,
+              best * 1e3, updates);
+  std::printf("  throughput: %.2fM sample-gradients/s (median), %.2fM (best)\n",
+              sample_gradients / median / 1e6, sample_gradients / best / 1e6);
+  return 0;
+}

@@ -1,0 +1,57 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// Where the trainer's envs come from. An EnvFactory makes a VectorEnv of N landers in
+// SAME_STEP autoreset mode (the final observation of a truncated episode is what PPO
+// bootstraps from): in-process (LocalVectorEnv on a WorkerPool), or remote on lander-server,
+// with the N envs spread over several Session streams and, when several servers are given (a
+// list of addresses, or a dns:/// name that resolves to several replicas with round-robin),
+// over those servers.
+//
+// Thread-safety: a factory is used by one thread; the envs it makes follow VectorEnv's rules.
+
+#ifndef LANDER_TRAINER_ENVS_H_
+#define LANDER_TRAINER_ENVS_H_
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "server/sim/status.h"
+#include "server/sim/vector_env.h"
+
+namespace lander::trainer {
+
+class EnvFactory {
+ public:
+  virtual ~EnvFactory() = default;
+  // Makes (does not reset) num_envs envs with `options`, autoreset SAME_STEP.
+  virtual Status Make(const EnvOptions& options, int num_envs, std::unique_ptr<VectorEnv>* out) = 0;
+  // For logs: "in-process (2 threads)", "127.0.0.1:50051 (4 streams)".
+  virtual std::string Describe() const = 0;
+};
+
+// `threads` <= 0: one per core.
+std::unique_ptr<EnvFactory> MakeLocalEnvFactory(int threads);
+
+struct RemoteEnvConfig {
+  // gRPC targets ("host:port", "dns:///name:port", ...). Each gets its own channel.
+  std::vector<std::string> servers = {"127.0.0.1:50051"};
+  // Session streams to spread the envs over; 0 = one per server. Stream k uses server
+  // k mod servers.size().
+  int streams = 0;
+  // Spread each channel's streams over every address its target resolves to.
+  bool round_robin = false;
+  // x-lander-client-id; empty = DefaultClientId().
+  std::string client_id;
+};
+
+std::unique_ptr<EnvFactory> MakeRemoteEnvFactory(const RemoteEnvConfig& config);
+
+// Retry policy of the training loop: true for the errors a restart or a network blip causes
+// (the server went away, the stream broke, the server forgot the vector), false for errors
+// that retrying cannot fix (bad arguments, permissions).
+bool IsRetryable(const Status& status);
+
+}  // namespace lander::trainer
+
+#endif  // LANDER_TRAINER_ENVS_H_

@@ -1,0 +1,313 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// lander-train: trains a PPO agent on LunarLander-v3 against lander-server (or in-process),
+// and evaluates checkpoints. `lander-train --help` and `lander-train train --help` list the
+// flags; docs/readme/trainer.md explains them.
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "trainer/evaluate.h"
+#include "trainer/train.h"
+
+namespace {
+
+using lander::Status;
+using namespace lander::trainer;
+
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+void OnSignal(int) { g_stop.store(true); }
+
+// First Ctrl-C asks for a clean stop (checkpoint, CSV, plot); a second one kills at once.
+void InstallStopHandlers() {
+  struct sigaction action {};
+  action.sa_handler = OnSignal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESETHAND;
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+struct EnvSourceFlags {
+  std::vector<std::string> servers;
+  int streams = 0;
+  bool round_robin = false;
+  bool local = false;
+  int local_threads = 0;
+
+  void Add(CLI::App* app) {
+    app->add_option("--server", servers,
+                    "lander-server address (host:port, dns:///name:port, unix:///path); repeat "
+                    "for several servers")
+        ->default_str("127.0.0.1:50051");
+    app->add_option("--streams", streams,
+                    "session streams to spread the envs over (0 = one per --server)")
+        ->check(CLI::NonNegativeNumber);
+    app->add_flag("--round-robin", round_robin,
+                  "spread the streams of each --server over every address its name resolves to");
+    app->add_flag("--local", local, "simulate in-process instead of using a server");
+    app->add_option("--local-threads", local_threads, "threads for --local (0 = one per core)");
+  }
+
+  std::unique_ptr<EnvFactory> Make() const {
+    if (local) return MakeLocalEnvFactory(local_threads);
+    RemoteEnvConfig config;
+    if (!servers.empty()) config.servers = servers;
+    config.streams = streams;
+    config.round_robin = round_robin;
+    return MakeRemoteEnvFactory(config);
+  }
+};
+
+int Fail(const Status& status) {
+  spdlog::error("{}", status.ToString());
+  return 1;
+}
+
+std::string HiddenToString(const std::vector<int>& hidden) {
+  std::string s;
+  for (int h : hidden) s += (s.empty() ? "" : ",") + std::to_string(h);
+  return s;
+}
+
+int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::string& metrics_address,
+             CLI::App* cmd) {
+  // With --resume the checkpoint decides the preset, its settings and the env; flags that
+  // contradict it are an error rather than silently ignored.
+  if (!options.resume_from.empty()) {
+    lander::trainer::Checkpoint checkpoint;
+    Status s = ReadCheckpoint(options.resume_from, &checkpoint);
+    if (!s.ok()) return Fail(s);
+    TrainOptions saved;
+    s = SettingsFromCheckpoint(checkpoint, &saved);
+    if (!s.ok()) return Fail(s);
+    auto conflict = [&](const char* flag, const std::string& given, const std::string& stored) {
+      if (cmd->count(flag) > 0 && given != stored) {
+        spdlog::error("{} {} contradicts the checkpoint ({}); drop the flag to resume", flag, given,
+                      stored);
+        return true;
+      }
+      return false;
+    };
+    if (conflict("--preset", options.preset, saved.preset) ||
+        conflict("--continuous", options.env.continuous ? "on" : "off",
+                 saved.env.continuous ? "on" : "off") ||
+        conflict("--envs", std::to_string(options.fast.num_envs),
+                 std::to_string(saved.fast.num_envs)) ||
+        conflict("--seed", std::to_string(options.seed), std::to_string(saved.seed))) {
+      return 2;
+    }
+  }
+  if (options.output_dir.empty()) {
+    options.output_dir = "runs/" + options.preset + "-seed" + std::to_string(options.seed);
+  }
+
+  std::unique_ptr<TrainerMetrics> metrics;
+  if (!metrics_address.empty() && metrics_address != "off") {
+    Status s = TrainerMetrics::Serve(metrics_address, options.preset, &metrics);
+    if (!s.ok()) return Fail(s);
+  } else {
+    metrics = std::make_unique<TrainerMetrics>(options.preset);
+  }
+  std::unique_ptr<EnvFactory> envs = source.Make();
+  spdlog::info("lander-train {} preset, seed {}, envs on {}, output {}, metrics {}", options.preset,
+               options.seed, envs->Describe(), options.output_dir,
+               metrics->address().empty() ? "off" : "http://" + metrics->address() + "/metrics");
+
+  InstallStopHandlers();
+  TrainResult result;
+  const Status status = Train(options, envs.get(), metrics.get(), &g_stop, &result);
+
+  std::ostringstream summary;
+  summary << "solved=" << (result.solved ? 1 : 0) << " interrupted=" << (result.interrupted ? 1 : 0)
+          << " episodes=" << result.episodes << " env_steps=" << result.env_steps
+          << " updates=" << result.updates << " solved_at_episode=" << result.solved_at_episode
+          << " solved_at_env_steps=" << result.solved_at_env_steps
+          << " wall_seconds=" << result.wall_seconds << " mean100=" << result.mean100
+          << " env_failures=" << result.env_failures;
+  if (!options.output_dir.empty()) {
+    std::ofstream(std::filesystem::path(options.output_dir) / "summary.txt")
+        << summary.str() << '\n';
+  }
+  if (!status.ok()) return Fail(status);
+  char line[256];
+  if (result.solved) {
+    std::snprintf(line, sizeof(line),
+                  "Solved at episode %lld (%lld env steps); mean of last 100 = %.1f after %lld "
+                  "episodes, %.1f s",
+                  static_cast<long long>(result.solved_at_episode),
+                  static_cast<long long>(result.solved_at_env_steps), result.mean100,
+                  static_cast<long long>(result.episodes), result.wall_seconds);
+  } else {
+    std::snprintf(line, sizeof(line),
+                  "%s after %lld episodes (%lld env steps, %.1f s); mean of last 100 = %.1f",
+                  result.interrupted ? "Interrupted" : "Not solved: budget spent",
+                  static_cast<long long>(result.episodes), static_cast<long long>(result.env_steps),
+                  result.wall_seconds, result.mean100);
+  }
+  std::cout << line << std::endl;
+  if (!result.checkpoint_path.empty()) {
+    std::cout << "Checkpoint: " << result.checkpoint_path << "  History: " << options.output_dir
+              << "/{episodes,updates}.csv  Plot: " << options.output_dir << "/training.png"
+              << std::endl;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  spdlog::set_default_logger(spdlog::stderr_color_mt("lander-train"));
+  spdlog::set_pattern("%Y-%m-%d %H:%M:%S.%e %^%l%$ lander-train: %v");
+
+  CLI::App app{"lander-train: PPO for LunarLander-v3 against lander-server"};
+  app.require_subcommand(1);
+
+  // ---- train ----
+  CLI::App* train = app.add_subcommand("train", "train an agent until solved or out of budget");
+  TrainOptions options;
+  EnvSourceFlags train_source;
+  train_source.Add(train);
+  std::string metrics_address = "0.0.0.0:9465";
+  bool no_plot = false;
+  bool anneal = options.fast.anneal_learning_rate;
+  bool normalize_advantages = options.fast.normalize_advantages;
+  std::string hidden = HiddenToString(options.fast.hidden);
+  train->add_option("--preset", options.preset, "fast (modern PPO) or article (the article's PPO)")
+      ->check(CLI::IsMember({kPresetFast, kPresetArticle}))
+      ->capture_default_str();
+  train->add_option("--envs", options.fast.num_envs, "envs stepped together (fast preset)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  train->add_option("--seed", options.seed, "seed of the networks, sampling and env i (seed + i)")
+      ->capture_default_str();
+  train->add_option(
+      "--steps", options.max_env_steps,
+      "budget in env steps, all envs (default: fast 1000000, article none; 0 = none)");
+  train->add_option("--episodes", options.max_episodes,
+                    "budget in episodes (default: fast none, article 3000; 0 = none)");
+  train
+      ->add_flag("--stop-when-solved,!--no-stop-when-solved", options.stop_when_solved,
+                 "stop once the mean of the last 100 returns reaches --solved-threshold")
+      ->capture_default_str();
+  train->add_option("--solved-threshold", options.solved_threshold, "the solve rule's mean return")
+      ->capture_default_str();
+  train->add_flag("--continuous", options.env.continuous,
+                  "LunarLanderContinuous-v3 (2 throttles; fast preset)");
+  train->add_option("--gravity", options.env.gravity, "in (-12, 0)")->capture_default_str();
+  train->add_flag("--wind", options.env.enable_wind, "enable wind and turbulence");
+  train->add_option("--wind-power", options.env.wind_power)->capture_default_str();
+  train->add_option("--turbulence-power", options.env.turbulence_power)->capture_default_str();
+  train->add_option("--max-episode-steps", options.env.max_episode_steps, "the time limit")
+      ->capture_default_str();
+  train->add_option("--output", options.output_dir,
+                    "folder for checkpoint.bin, episodes.csv, updates.csv, training.png "
+                    "(default runs/<preset>-seed<seed>)");
+  train
+      ->add_option("--metrics", metrics_address,
+                   "Prometheus endpoint host:port (port 0 picks one; 'off' disables)")
+      ->capture_default_str();
+  train->add_option("--resume", options.resume_from,
+                    "continue from this checkpoint (settings come from it)");
+  train
+      ->add_option("--checkpoint-every", options.checkpoint_every,
+                   "updates between checkpoints (0 = only at the end)")
+      ->capture_default_str();
+  train->add_option("--log-every", options.log_every,
+                    "episodes between 'Epoch:' lines (default: article 10, fast 100; 0 = none)");
+  train
+      ->add_option("--progress-every", options.progress_every_seconds,
+                   "seconds between progress lines")
+      ->capture_default_str();
+  train
+      ->add_option("--retry-timeout", options.retry_timeout_seconds,
+                   "seconds to keep re-making envs after the server went away")
+      ->capture_default_str();
+  train->add_flag("--no-plot", no_plot, "skip the gnuplot PNG");
+  // Fast-preset hyperparameters.
+  PpoConfig& f = options.fast;
+  train->add_option("--lr", f.learning_rate, "learning rate (fast)")->capture_default_str();
+  train
+      ->add_flag("--anneal-lr,!--no-anneal-lr", anneal,
+                 "anneal the learning rate linearly to 0 over the budget (fast)")
+      ->capture_default_str();
+  train->add_option("--rollout-steps", f.rollout_steps, "steps per env per update (fast)")
+      ->capture_default_str();
+  train->add_option("--epochs", f.epochs, "passes over each rollout (fast)")->capture_default_str();
+  train->add_option("--minibatches", f.minibatches, "minibatches per epoch (fast)")
+      ->capture_default_str();
+  train->add_option("--gamma", f.gamma, "discount (fast)")->capture_default_str();
+  train->add_option("--gae-lambda", f.gae_lambda, "GAE lambda (fast)")->capture_default_str();
+  train->add_option("--clip", f.clip, "PPO clip range (fast)")->capture_default_str();
+  train->add_option("--ent-coef", f.entropy_coef, "entropy bonus (fast)")->capture_default_str();
+  train->add_option("--vf-coef", f.value_coef, "value loss weight (fast)")->capture_default_str();
+  train->add_option("--max-grad-norm", f.max_grad_norm, "global gradient-norm clip (fast)")
+      ->capture_default_str();
+  train->add_option("--adam-eps", f.adam_eps, "Adam epsilon (fast)")->capture_default_str();
+  train
+      ->add_flag("--adv-norm,!--no-adv-norm", normalize_advantages,
+                 "normalise advantages per minibatch (fast)")
+      ->capture_default_str();
+  train
+      ->add_flag("--reward-norm,!--no-reward-norm", f.normalize_rewards,
+                 "scale rewards by the running std of the discounted return (fast)")
+      ->capture_default_str();
+  train->add_option("--hidden", hidden, "hidden layer widths, comma-separated (fast)")
+      ->capture_default_str();
+  train
+      ->add_option("--init-log-std", f.initial_log_std,
+                   "initial log-std of the Gaussian policy (fast, --continuous)")
+      ->capture_default_str();
+
+  // ---- eval ----
+  CLI::App* eval = app.add_subcommand("eval", "run a checkpoint's policy for some episodes");
+  EvalOptions eval_options;
+  EnvSourceFlags eval_source;
+  eval_source.Add(eval);
+  eval->add_option("--checkpoint", eval_options.checkpoint, "checkpoint file")->required();
+  eval->add_option("--episodes", eval_options.episodes, "test episodes")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  eval->add_flag("--deterministic", eval_options.deterministic,
+                 "take the most likely action instead of sampling");
+  eval->add_option("--seed", eval_options.seed, "env and sampling seed")->capture_default_str();
+
+  CLI11_PARSE(app, argc, argv);
+
+  if (train->parsed()) {
+    f.anneal_learning_rate = anneal;
+    f.normalize_advantages = normalize_advantages;
+    options.plot = !no_plot;
+    f.hidden.clear();
+    std::stringstream widths(hidden);
+    for (std::string w; std::getline(widths, w, ',');) {
+      try {
+        f.hidden.push_back(std::stoi(w));
+      } catch (const std::exception&) {
+        spdlog::error("--hidden: '{}' is not a list of widths like 64,64", hidden);
+        return 2;
+      }
+    }
+    if (options.preset == kPresetArticle && train->count("--envs") > 0 && f.num_envs != 1) {
+      spdlog::error("the article preset runs one env; drop --envs");
+      return 2;
+    }
+    return RunTrain(options, train_source, metrics_address, train);
+  }
+  std::unique_ptr<EnvFactory> envs = eval_source.Make();
+  EvalResult result;
+  const Status status = Evaluate(eval_options, envs.get(), &result);
+  if (!status.ok()) return Fail(status);
+  return 0;
+}

@@ -1,0 +1,132 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+
+#include "trainer/policy.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "trainer/nn/distributions.h"
+#include "trainer/nn/init.h"
+
+namespace lander::trainer {
+
+using nn::LayerKind;
+using nn::LayerSpec;
+
+std::vector<LayerSpec> MlpSpec(int in, const std::vector<int>& hidden, int out,
+                               LayerKind activation, double dropout) {
+  std::vector<LayerSpec> specs;
+  int width = in;
+  for (int h : hidden) {
+    specs.push_back({.kind = LayerKind::kDense, .in = width, .out = h});
+    if (dropout > 0) specs.push_back({.kind = LayerKind::kDropout, .probability = dropout});
+    specs.push_back({.kind = activation});
+    width = h;
+  }
+  specs.push_back({.kind = LayerKind::kDense, .in = width, .out = out});
+  return specs;
+}
+
+ActorCritic::ActorCritic(const PolicySpec& spec)
+    : spec_(spec),
+      actor_(spec.observation_size, spec.actor),
+      critic_(spec.observation_size, spec.critic) {
+  log_std_.name = "log_std";
+  if (continuous()) {
+    log_std_.Resize(spec.action_size, 1);
+    log_std_.value.setConstant(static_cast<float>(spec.initial_log_std));
+  }
+}
+
+namespace {
+
+void InitializeNetwork(nn::Sequential<float>* net, InitScheme scheme, double output_gain,
+                       nn::Rng* rng) {
+  int last_dense = -1;
+  for (int i = 0; i < net->num_layers(); ++i) {
+    if (net->layer(i).spec().kind == LayerKind::kDense) last_dense = i;
+  }
+  for (int i = 0; i < net->num_layers(); ++i) {
+    if (net->layer(i).spec().kind != LayerKind::kDense) continue;
+    auto& dense = static_cast<nn::Dense<float>&>(net->layer(i));
+    if (scheme == InitScheme::kOrthogonal) {
+      nn::OrthogonalInit(i == last_dense ? output_gain : std::sqrt(2.0), rng, &dense.weight());
+    } else {
+      nn::XavierNormalInit(1.0, rng, &dense.weight());
+    }
+    dense.bias().setZero();
+  }
+}
+
+}  // namespace
+
+void ActorCritic::Initialize(InitScheme scheme, nn::Rng* rng) {
+  InitializeNetwork(&actor_, scheme, 0.01, rng);
+  InitializeNetwork(&critic_, scheme, 1.0, rng);
+  if (continuous()) log_std_.value.setConstant(static_cast<float>(spec_.initial_log_std));
+}
+
+std::vector<nn::Parameter<float>*> ActorCritic::actor_parameters() {
+  std::vector<nn::Parameter<float>*> params = actor_.parameters();
+  if (continuous()) params.push_back(&log_std_);
+  return params;
+}
+
+std::vector<nn::Parameter<float>*> ActorCritic::critic_parameters() { return critic_.parameters(); }
+
+std::vector<std::pair<std::string, nn::Parameter<float>*>> ActorCritic::named_parameters() {
+  std::vector<std::pair<std::string, nn::Parameter<float>*>> out;
+  auto add = [&out](const std::string& prefix, nn::Sequential<float>& net) {
+    for (int i = 0; i < net.num_layers(); ++i) {
+      for (nn::Parameter<float>& p : net.layer(i).parameters()) {
+        out.emplace_back(prefix + "/" + std::to_string(i) + "/" + p.name, &p);
+      }
+    }
+  };
+  add("actor", actor_);
+  add("critic", critic_);
+  if (continuous()) out.emplace_back("log_std", &log_std_);
+  return out;
+}
+
+void ActorCritic::Act(const Matrix<float>& observations, nn::Mode mode, bool deterministic,
+                      bool with_value, nn::Rng* rng, ActionBatch* out) {
+  const Eigen::Index n = observations.cols();
+  const Matrix<float>& head = actor_.Forward(observations, mode, rng, &act_actor_tape_);
+  out->log_prob.resize(1, n);
+  if (!continuous()) {
+    nn::LogSoftmax(head, &log_probs_);
+    out->discrete.resize(n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const int32_t a = deterministic ? nn::CategoricalMode(log_probs_, j)
+                                      : nn::CategoricalSample(log_probs_, j, rng);
+      out->discrete[j] = a;
+      out->log_prob(0, j) = log_probs_(a, j);
+    }
+  } else {
+    const Eigen::Index dims = spec_.action_size;
+    out->continuous.resize(dims, n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (deterministic) {
+        out->continuous.col(j) = head.col(j);
+      } else {
+        nn::GaussianSample(head, log_std_.value, j, rng, out->continuous.col(j).data());
+      }
+    }
+    nn::GaussianLogProb(head, log_std_.value, out->continuous, &out->log_prob);
+    out->clipped.resize(n * dims);
+    for (Eigen::Index i = 0; i < n * dims; ++i) {
+      out->clipped[i] = std::clamp(out->continuous.data()[i], -1.0f, 1.0f);
+    }
+  }
+  if (with_value) {
+    out->value = critic_.Forward(observations, mode, rng, &act_critic_tape_);
+  }
+}
+
+void ActorCritic::Value(const Matrix<float>& observations, nn::Mode mode, nn::Rng* rng,
+                        Matrix<float>* values) {
+  *values = critic_.Forward(observations, mode, rng, &value_tape_);
+}
+
+}  // namespace lander::trainer

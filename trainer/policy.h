@@ -1,0 +1,96 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// ActorCritic: the policy network (logits of a categorical, or means of a diagonal Gaussian
+// with a state-independent log-std) and the value network of a PPO agent, described by a
+// PolicySpec that checkpoints store, plus batched action selection for N envs at once.
+//
+// Thread-safety: none; an agent belongs to the training (or evaluating) thread.
+
+#ifndef LANDER_TRAINER_POLICY_H_
+#define LANDER_TRAINER_POLICY_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "trainer/nn/layers.h"
+#include "trainer/nn/sequential.h"
+#include "trainer/nn/types.h"
+
+namespace lander::trainer {
+
+using nn::Matrix;
+
+enum class ActionKind { kDiscrete, kContinuous };
+
+struct PolicySpec {
+  ActionKind action_kind = ActionKind::kDiscrete;
+  int observation_size = 8;
+  int action_size = 4;                // discrete: number of actions; continuous: action dimensions
+  std::vector<nn::LayerSpec> actor;   // observation_size -> action_size
+  std::vector<nn::LayerSpec> critic;  // observation_size -> 1
+  double initial_log_std = 0.0;       // continuous only
+};
+
+// Dense layers of the given widths with `activation` after each hidden one (and a dropout of
+// probability `dropout` before it, if > 0), ending in a dense layer of `out` features.
+std::vector<nn::LayerSpec> MlpSpec(int in, const std::vector<int>& hidden, int out,
+                                   nn::LayerKind activation, double dropout = 0.0);
+
+enum class InitScheme {
+  kOrthogonal,    // hidden gain sqrt(2), policy output 0.01, value output 1, zero biases
+  kXavierNormal,  // xavier_normal_ weights, zero biases (the article's init_weights)
+};
+
+// What Act computes for a batch of N observations.
+struct ActionBatch {
+  std::vector<int32_t> discrete;  // N actions
+  Matrix<float> continuous;       // A x N raw Gaussian samples (what log_prob refers to)
+  std::vector<float> clipped;     // N * A samples clipped to [-1, 1], env order, to send
+  Matrix<float> log_prob;         // 1 x N
+  Matrix<float> value;            // 1 x N (empty unless values were asked for)
+};
+
+class ActorCritic {
+ public:
+  explicit ActorCritic(const PolicySpec& spec);
+
+  const PolicySpec& spec() const { return spec_; }
+  bool continuous() const { return spec_.action_kind == ActionKind::kContinuous; }
+
+  void Initialize(InitScheme scheme, nn::Rng* rng);
+
+  nn::Sequential<float>& actor() { return actor_; }
+  nn::Sequential<float>& critic() { return critic_; }
+  nn::Parameter<float>& log_std() { return log_std_; }
+
+  // The actor's parameters include log_std for continuous actions.
+  std::vector<nn::Parameter<float>*> actor_parameters();
+  std::vector<nn::Parameter<float>*> critic_parameters();
+  // Named, for checkpoints: "actor/<layer>/<name>", "critic/<layer>/<name>", "log_std".
+  std::vector<std::pair<std::string, nn::Parameter<float>*>> named_parameters();
+
+  // Chooses actions for observations (observation_size x N). `deterministic` takes the mode
+  // (argmax, or the mean); otherwise samples with `rng`. `mode` selects dropout behaviour.
+  // Values are computed only if `with_value`.
+  void Act(const Matrix<float>& observations, nn::Mode mode, bool deterministic, bool with_value,
+           nn::Rng* rng, ActionBatch* out);
+
+  // V(s) for observations (observation_size x N) into `values` (1 x N).
+  void Value(const Matrix<float>& observations, nn::Mode mode, nn::Rng* rng, Matrix<float>* values);
+
+ private:
+  PolicySpec spec_;
+  nn::Sequential<float> actor_;
+  nn::Sequential<float> critic_;
+  nn::Parameter<float> log_std_;
+  // Acting buffers, reused across calls.
+  nn::Tape<float> act_actor_tape_;
+  nn::Tape<float> act_critic_tape_;
+  nn::Tape<float> value_tape_;
+  Matrix<float> log_probs_;
+};
+
+}  // namespace lander::trainer
+
+#endif  // LANDER_TRAINER_POLICY_H_

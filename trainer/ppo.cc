@@ -1,0 +1,279 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+
+#include "trainer/ppo.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include "trainer/nn/distributions.h"
+#include "trainer/nn/losses.h"
+#include "trainer/rollout.h"
+#include "trainer/state_io.h"
+
+namespace lander::trainer {
+
+using nn::Mode;
+
+Status ValidatePpoConfig(const PpoConfig& c) {
+  auto bad = [](const std::string& what) {
+    return Status::InvalidArgument("fast preset: " + what);
+  };
+  if (c.num_envs < 1) return bad("envs must be >= 1");
+  if (c.rollout_steps < 1) return bad("rollout steps must be >= 1");
+  if (c.epochs < 1) return bad("epochs must be >= 1");
+  if (c.minibatches < 1 || (c.num_envs * c.rollout_steps) % c.minibatches != 0) {
+    return bad("envs x rollout steps (" + std::to_string(c.num_envs * c.rollout_steps) +
+               ") must be a multiple of the number of minibatches (" +
+               std::to_string(c.minibatches) + ")");
+  }
+  if (!(c.learning_rate > 0)) return bad("learning rate must be > 0");
+  if (!(c.gamma > 0 && c.gamma <= 1)) return bad("gamma must be in (0, 1]");
+  if (!(c.gae_lambda >= 0 && c.gae_lambda <= 1)) return bad("GAE lambda must be in [0, 1]");
+  if (!(c.clip > 0)) return bad("clip must be > 0");
+  if (!(c.max_grad_norm > 0)) return bad("max grad norm must be > 0");
+  if (!(c.adam_eps > 0)) return bad("Adam eps must be > 0");
+  if (c.hidden.empty()) return bad("at least one hidden layer is needed");
+  for (int h : c.hidden) {
+    if (h < 1) return bad("hidden widths must be >= 1");
+  }
+  return Status::Ok();
+}
+
+PolicySpec FastPolicySpec(const PpoConfig& config, bool continuous) {
+  PolicySpec spec;
+  spec.action_kind = continuous ? ActionKind::kContinuous : ActionKind::kDiscrete;
+  spec.observation_size = kObservationSize;
+  spec.action_size = continuous ? kContinuousActionSize : kNumDiscreteActions;
+  spec.actor = MlpSpec(kObservationSize, config.hidden, spec.action_size, nn::LayerKind::kTanh);
+  spec.critic = MlpSpec(kObservationSize, config.hidden, 1, nn::LayerKind::kTanh);
+  spec.initial_log_std = config.initial_log_std;
+  return spec;
+}
+
+namespace {
+
+std::vector<nn::Parameter<float>*> AllParameters(ActorCritic* agent) {
+  std::vector<nn::Parameter<float>*> params = agent->actor_parameters();
+  for (nn::Parameter<float>* p : agent->critic_parameters()) params.push_back(p);
+  return params;
+}
+
+}  // namespace
+
+FastPpo::FastPpo(const PpoConfig& config, bool continuous, uint64_t seed)
+    : config_(config),
+      rng_(seed),
+      agent_(FastPolicySpec(config, continuous)),
+      params_(AllParameters(&agent_)),
+      adam_(params_, {.learning_rate = config.learning_rate, .eps = config.adam_eps}),
+      reward_scaler_(config.num_envs, config.gamma) {
+  agent_.Initialize(InitScheme::kOrthogonal, &rng_);
+  rollout_.Resize(config_.rollout_steps, config_.num_envs,
+                  continuous ? agent_.spec().action_size : 0);
+  order_.resize(rollout_.size());
+  tracker_.Reset(config_.num_envs);
+}
+
+void FastPpo::Begin(const VectorStep& first) {
+  current_obs_ = Eigen::Map<const Matrix<float>>(first.observations.data(), kObservationSize,
+                                                 config_.num_envs);
+  tracker_.Reset(config_.num_envs);
+  reward_scaler_.ResetReturns();
+}
+
+Status FastPpo::Iterate(VectorEnv* env, IterationResult* out) {
+  *out = IterationResult();
+  LANDER_RETURN_IF_ERROR(Collect(env, out));
+  out->update = Update();
+  out->updated = true;
+  ++updates_;
+  return Status::Ok();
+}
+
+Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
+  if (env->num_envs() != config_.num_envs) {
+    return Status::FailedPrecondition("fast preset expects " + std::to_string(config_.num_envs) +
+                                      " envs, got " + std::to_string(env->num_envs()));
+  }
+  if (env->spec().autoreset != AutoresetMode::kSameStep) {
+    return Status::FailedPrecondition(
+        "fast preset needs SAME_STEP autoreset (final observations bootstrap truncations)");
+  }
+  const int n = config_.num_envs;
+  for (int t = 0; t < config_.rollout_steps; ++t) {
+    agent_.Act(current_obs_, Mode::kEval, /*deterministic=*/false, /*with_value=*/true, &rng_,
+               &act_);
+    const int base = t * n;
+    Rollout& ro = rollout_;
+    ro.observations.middleCols(base, n) = current_obs_;
+    if (agent_.continuous()) {
+      ro.continuous.middleCols(base, n) = act_.continuous;
+    } else {
+      std::copy(act_.discrete.begin(), act_.discrete.end(), ro.discrete.begin() + base);
+    }
+    for (int e = 0; e < n; ++e) {
+      ro.log_probs[base + e] = act_.log_prob(0, e);
+      ro.values[base + e] = act_.value(0, e);
+    }
+    LANDER_RETURN_IF_ERROR(agent_.continuous() ? env->StepContinuous(act_.clipped, &step_)
+                                               : env->StepDiscrete(act_.discrete, &step_));
+    out->env_steps += n;
+
+    truncated_envs_.clear();
+    for (int e = 0; e < n; ++e) {
+      ro.rewards[base + e] = static_cast<float>(step_.rewards[e]);
+      ro.episode_end[base + e] = step_.terminated[e] || step_.truncated[e];
+      if (step_.truncated[e] && !step_.terminated[e]) {
+        if (step_.has_final.empty() || !step_.has_final[e]) {
+          return Status::Internal("env " + std::to_string(e) +
+                                  " was truncated without a final observation");
+        }
+        truncated_envs_.push_back(e);
+      }
+    }
+    if (config_.normalize_rewards) {
+      reward_scaler_.Scale(std::span<float>(ro.rewards.data() + base, n),
+                           std::span<const uint8_t>(ro.episode_end.data() + base, n));
+    }
+    if (!truncated_envs_.empty()) {
+      const int k = static_cast<int>(truncated_envs_.size());
+      final_obs_.resize(kObservationSize, k);
+      for (int i = 0; i < k; ++i) {
+        final_obs_.col(i) = Eigen::Map<const Eigen::VectorXf>(
+            step_.final_observations.data() + truncated_envs_[i] * kObservationSize,
+            kObservationSize);
+      }
+      agent_.Value(final_obs_, Mode::kEval, &rng_, &final_values_);
+      for (int i = 0; i < k; ++i) {
+        ro.rewards[base + truncated_envs_[i]] +=
+            static_cast<float>(config_.gamma) * final_values_(0, i);
+      }
+    }
+    tracker_.Observe(step_, out->env_steps, &out->episodes);
+    current_obs_ = Eigen::Map<const Matrix<float>>(step_.observations.data(), kObservationSize, n);
+  }
+  agent_.Value(current_obs_, Mode::kEval, &rng_, &last_values_);
+  Rollout& ro = rollout_;
+  ComputeGae(config_.rollout_steps, n, config_.gamma, config_.gae_lambda, ro.rewards, ro.values,
+             ro.episode_end, std::span<const float>(last_values_.data(), n), ro.advantages,
+             ro.returns);
+  return Status::Ok();
+}
+
+UpdateStats FastPpo::Update() {
+  UpdateStats stats;
+  const Rollout& ro = rollout_;
+  stats.explained_variance = ExplainedVariance(ro.values, ro.returns);
+  const double lr =
+      config_.learning_rate *
+      (config_.anneal_learning_rate ? std::max(0.0, 1.0 - std::clamp(progress_, 0.0, 1.0)) : 1.0);
+  adam_.set_learning_rate(lr);
+  stats.learning_rate = lr;
+
+  const int m = ro.size() / config_.minibatches;
+  const bool continuous = agent_.continuous();
+  mb_obs_.resize(kObservationSize, m);
+  mb_old_logp_.resize(1, m);
+  mb_adv_.resize(1, m);
+  mb_returns_.resize(1, m);
+  if (continuous) {
+    mb_cont_.resize(agent_.spec().action_size, m);
+  } else {
+    mb_discrete_.resize(m);
+  }
+  g_entropy_.setConstant(1, m, static_cast<float>(-config_.entropy_coef / m));
+  std::iota(order_.begin(), order_.end(), 0);
+
+  int count = 0;
+  for (int epoch = 0; epoch < config_.epochs; ++epoch) {
+    std::shuffle(order_.begin(), order_.end(), rng_);
+    for (int k = 0; k < config_.minibatches; ++k) {
+      const int* idx = order_.data() + k * m;
+      for (int i = 0; i < m; ++i) {
+        const int s = idx[i];
+        mb_obs_.col(i) = ro.observations.col(s);
+        if (continuous) {
+          mb_cont_.col(i) = ro.continuous.col(s);
+        } else {
+          mb_discrete_[i] = ro.discrete[s];
+        }
+        mb_old_logp_(0, i) = ro.log_probs[s];
+        mb_adv_(0, i) = ro.advantages[s];
+        mb_returns_(0, i) = ro.returns[s];
+      }
+      if (config_.normalize_advantages) Normalize(std::span<float>(mb_adv_.data(), m));
+      adam_.ZeroGrad();
+
+      // Policy: clipped surrogate and entropy bonus, back through the head into the actor.
+      const Matrix<float>& head =
+          agent_.actor().Forward(mb_obs_, Mode::kTrain, &rng_, &actor_tape_);
+      double entropy = 0;
+      if (continuous) {
+        nn::GaussianLogProb(head, agent_.log_std().value, mb_cont_, &mb_logp_);
+        entropy = nn::GaussianEntropy(agent_.log_std().value);
+      } else {
+        nn::LogSoftmax(head, &mb_log_probs_);
+        nn::CategoricalEvaluate(mb_log_probs_, mb_discrete_, &mb_logp_, &mb_entropy_);
+        entropy = mb_entropy_.mean();
+      }
+      const nn::SurrogateStats surrogate = nn::ClippedSurrogateLoss(
+          mb_logp_, mb_old_logp_, mb_adv_, config_.clip, nn::Reduction::kMean, &g_logp_);
+      if (continuous) {
+        nn::GaussianBackward(head, agent_.log_std().value, mb_cont_, g_logp_, g_entropy_, &d_head_,
+                             &agent_.log_std().grad);
+      } else {
+        nn::CategoricalBackward(mb_log_probs_, mb_discrete_, g_logp_, g_entropy_, &d_head_);
+      }
+      agent_.actor().Backward(&actor_tape_, d_head_, nullptr);
+
+      // Value: 0.5 * MSE against the GAE returns.
+      const Matrix<float>& v = agent_.critic().Forward(mb_obs_, Mode::kTrain, &rng_, &critic_tape_);
+      const double value_loss = nn::HalfMeanSquaredError(v, mb_returns_, &g_value_);
+      g_value_ *= static_cast<float>(config_.value_coef);
+      agent_.critic().Backward(&critic_tape_, g_value_, nullptr);
+
+      stats.grad_norm += nn::ClipGradNorm(params_, config_.max_grad_norm);
+      adam_.Step();
+
+      stats.policy_loss += surrogate.loss;
+      stats.value_loss += value_loss;
+      stats.entropy += entropy;
+      stats.approx_kl += surrogate.approx_kl;
+      stats.clip_fraction += surrogate.clip_fraction;
+      ++count;
+    }
+  }
+  stats.policy_loss /= count;
+  stats.value_loss /= count;
+  stats.entropy /= count;
+  stats.approx_kl /= count;
+  stats.clip_fraction /= count;
+  stats.grad_norm /= count;
+  return stats;
+}
+
+void FastPpo::Save(Checkpoint* checkpoint) {
+  SaveAgent(agent_, checkpoint);
+  SaveAdam("adam", adam_, checkpoint);
+  RunningMeanStd& r = reward_scaler_.stats();
+  checkpoint->header["algorithm"] = {{"updates", updates_},
+                                     {"rng", RngState(rng_)},
+                                     {"reward_stats", {r.mean(), r.variance(), r.count()}}};
+}
+
+Status FastPpo::Restore(const Checkpoint& checkpoint) {
+  LANDER_RETURN_IF_ERROR(RestoreAgent(checkpoint, &agent_));
+  LANDER_RETURN_IF_ERROR(RestoreAdam("adam", checkpoint, &adam_));
+  if (!checkpoint.header.contains("algorithm")) {
+    return Status::DataLoss("checkpoint has no algorithm state");
+  }
+  const auto& algorithm = checkpoint.header["algorithm"];
+  updates_ = algorithm.value("updates", int64_t{0});
+  if (algorithm.contains("reward_stats") && algorithm["reward_stats"].size() == 3) {
+    const auto& r = algorithm["reward_stats"];
+    reward_scaler_.stats().Set(r[0].get<double>(), r[1].get<double>(), r[2].get<double>());
+  }
+  return RestoreRng(algorithm.value("rng", std::string()), &rng_);
+}
+
+}  // namespace lander::trainer

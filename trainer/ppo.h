@@ -1,0 +1,110 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// The `fast` preset: PPO with N envs stepped together, fixed-length rollouts, GAE(lambda),
+// time-limit truncations bootstrapped from V(final observation) (SAME_STEP autoreset gives
+// the final observation), shuffled minibatches over several epochs, the clipped surrogate,
+// a value loss, an entropy bonus, per-minibatch advantage normalisation, one Adam over both
+// networks with global gradient-norm clipping, and optional linear learning-rate annealing.
+//
+// Thread-safety: none; one training thread.
+
+#ifndef LANDER_TRAINER_PPO_H_
+#define LANDER_TRAINER_PPO_H_
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "trainer/algorithm.h"
+#include "trainer/nn/optim.h"
+#include "trainer/rollout.h"
+
+namespace lander::trainer {
+
+// Defaults chosen by measurement (see docs/readme/trainer.md, "Choosing the defaults").
+struct PpoConfig {
+  int num_envs = 16;
+  int rollout_steps = 128;  // per env and iteration
+  int epochs = 10;
+  int minibatches = 4;  // num_envs * rollout_steps must be a multiple
+  double learning_rate = 3e-4;
+  bool anneal_learning_rate = true;  // linearly to 0 over the budget
+  double gamma = 0.99;
+  double gae_lambda = 0.95;
+  double clip = 0.2;
+  double value_coef = 0.5;
+  double entropy_coef = 0.01;
+  double max_grad_norm = 0.5;
+  double adam_eps = 1e-5;
+  bool normalize_advantages = true;
+  // Divide rewards by the running std of the discounted return (the value net then learns
+  // returns of order one); episode returns in logs and metrics stay unscaled.
+  bool normalize_rewards = false;
+  std::vector<int> hidden = {64, 64};
+  double initial_log_std = 0.0;  // continuous actions
+};
+
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(PpoConfig, num_envs, rollout_steps, epochs,
+                                                minibatches, learning_rate, anneal_learning_rate,
+                                                gamma, gae_lambda, clip, value_coef, entropy_coef,
+                                                max_grad_norm, adam_eps, normalize_advantages,
+                                                normalize_rewards, hidden, initial_log_std)
+
+// INVALID_ARGUMENT naming the first bad field.
+Status ValidatePpoConfig(const PpoConfig& config);
+
+PolicySpec FastPolicySpec(const PpoConfig& config, bool continuous);
+
+class FastPpo final : public Algorithm {
+ public:
+  // REQUIRES: ValidatePpoConfig(config).ok().
+  FastPpo(const PpoConfig& config, bool continuous, uint64_t seed);
+
+  int num_envs() const override { return config_.num_envs; }
+  ActorCritic& agent() override { return agent_; }
+  void Begin(const VectorStep& first) override;
+  Status Iterate(VectorEnv* env, IterationResult* out) override;
+  void set_progress(double fraction) override { progress_ = fraction; }
+  void Save(Checkpoint* checkpoint) override;
+  Status Restore(const Checkpoint& checkpoint) override;
+
+  const PpoConfig& config() const { return config_; }
+
+  // The two halves of Iterate, public for tests and the learner benchmark: Collect fills
+  // rollout() (GAE included); Update runs the epochs of minibatch steps on it.
+  Status Collect(VectorEnv* env, IterationResult* out);
+  UpdateStats Update();
+  const Rollout& rollout() const { return rollout_; }
+  Rollout* mutable_rollout() { return &rollout_; }
+
+ private:
+  const PpoConfig config_;
+  nn::Rng rng_;
+  ActorCritic agent_;
+  std::vector<nn::Parameter<float>*> params_;
+  nn::Adam<float> adam_;
+  double progress_ = 0;
+  int64_t updates_ = 0;
+
+  Rollout rollout_;
+  RewardScaler reward_scaler_;
+
+  // Acting state.
+  Matrix<float> current_obs_;  // 8 x num_envs
+  VectorStep step_;
+  ActionBatch act_;
+  EpisodeTracker tracker_;
+  Matrix<float> final_obs_, final_values_, last_values_;
+  std::vector<int> truncated_envs_;
+
+  // Minibatch buffers.
+  std::vector<int> order_;
+  Matrix<float> mb_obs_, mb_cont_, mb_old_logp_, mb_adv_, mb_returns_;
+  std::vector<int32_t> mb_discrete_;
+  nn::Tape<float> actor_tape_, critic_tape_;
+  Matrix<float> mb_log_probs_, mb_logp_, mb_entropy_, g_logp_, g_entropy_, d_head_, g_value_;
+};
+
+}  // namespace lander::trainer
+
+#endif  // LANDER_TRAINER_PPO_H_
