@@ -14,6 +14,8 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <random>
 #include <string>
 #include <thread>
@@ -374,6 +376,161 @@ TEST(ServerLifecycleTest, MetricsCountTheWorkAndPassPromtool) {
   const int rc = pclose(pipe);
   EXPECT_EQ(rc, 0) << "promtool check metrics:\n" << output;
   EXPECT_TRUE(session.Finish().ok());
+}
+
+// A hostile client: thousands of random, half-valid and invalid requests on a session and
+// as unary calls, and undecodable bytes. Every request gets exactly one answer of its own kind
+// or an error, the server keeps serving, and its accounting stays exact.
+TEST(ServerLifecycleTest, RandomAndMalformedRequestsNeverHurtTheServer) {
+  auto server = StartServerOrDie({"--max-envs", "256", "--max-batch", "32"});
+  auto stub = NewStub(server->grpc_address());
+  std::mt19937_64 rng(20260101);
+  auto pick = [&](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
+  const double nasty[] = {0.0,
+                          -1.0,
+                          -10.0,
+                          -11.99,
+                          -12.0,
+                          5.0,
+                          1e300,
+                          -1e300,
+                          std::numeric_limits<double>::quiet_NaN(),
+                          std::numeric_limits<double>::infinity()};
+  std::vector<uint64_t> ids = {0, 1, ~0ull};
+  std::map<uint64_t, int> live;  // vectors of the session, with their sizes
+  auto random_id = [&] { return ids[pick(0, static_cast<int>(ids.size()) - 1)]; };
+  auto random_request = [&]() {
+    v1::SessionRequest r;
+    switch (pick(0, 6)) {
+      case 0: {
+        auto* m = r.mutable_make();
+        m->set_num_envs(pick(-2, 40));
+        if (pick(0, 1)) m->set_seed(rng());
+        m->set_autoreset_mode(static_cast<v1::AutoresetMode>(pick(-1, 3)));
+        auto* o = m->mutable_options();
+        o->set_continuous(pick(0, 1));
+        if (pick(0, 2) == 0) o->set_gravity(nasty[pick(0, 9)]);
+        o->set_enable_wind(pick(0, 1));
+        if (pick(0, 2) == 0) o->set_wind_power(nasty[pick(0, 9)]);
+        if (pick(0, 2) == 0) o->set_turbulence_power(nasty[pick(0, 9)]);
+        if (pick(0, 2) == 0) o->set_max_episode_steps(pick(-3, 50));
+        o->set_render(pick(0, 3) == 0);
+        break;
+      }
+      case 1: {
+        auto* q = r.mutable_reset();
+        q->set_vector_id(random_id());
+        if (pick(0, 2) == 0) q->set_seed(rng());
+        for (int k = pick(0, 3) == 0 ? pick(0, 40) : 0; k > 0; --k) q->add_seeds(rng());
+        for (int k = pick(0, 3) == 0 ? pick(0, 40) : 0; k > 0; --k) q->add_mask(pick(0, 1));
+        break;
+      }
+      case 2:
+      case 3: {
+        auto* q = r.mutable_step();
+        q->set_vector_id(random_id());
+        for (int k = pick(0, 40); k > 0; --k) q->add_discrete_actions(pick(-2, 5));
+        if (pick(0, 2) == 0) {
+          q->clear_discrete_actions();
+          for (int k = pick(0, 80); k > 0; --k) {
+            q->add_continuous_actions(static_cast<float>(nasty[pick(0, 9)]));
+          }
+        }
+        break;
+      }
+      case 4:
+        r.mutable_close()->set_vector_id(random_id());
+        break;
+      case 5:
+        r.mutable_render()->set_vector_id(random_id());
+        r.mutable_render()->set_env_index(pick(-2, 40));
+        r.mutable_render()->set_format(static_cast<v1::ImageFormat>(pick(-1, 2)));
+        break;
+      default:
+        break;  // empty request
+    }
+    return r;
+  };
+  auto matches = [](const v1::SessionRequest& q, const v1::SessionResponse& a) {
+    if (a.has_error()) return a.error().code() != 0 && !a.error().message().empty();
+    switch (q.request_case()) {
+      case v1::SessionRequest::kMake:
+        return a.has_make();
+      case v1::SessionRequest::kReset:
+        return a.has_reset();
+      case v1::SessionRequest::kStep:
+        return a.has_step();
+      case v1::SessionRequest::kClose:
+        return a.has_close();
+      case v1::SessionRequest::kRender:
+        return a.has_render();
+      default:
+        return false;  // an empty request must be an error
+    }
+  };
+  {
+    SessionClient session(stub.get(), "hostile");
+    for (int i = 0; i < 1500; ++i) {
+      const v1::SessionRequest q = random_request();
+      const v1::SessionResponse a = session.Call(q);
+      ASSERT_TRUE(matches(q, a)) << q.DebugString() << " -> " << a.DebugString();
+      if (a.has_make()) {
+        ids.push_back(a.make().vector_id());
+        live[a.make().vector_id()] = a.make().num_envs();
+      }
+      if (a.has_close()) live.erase(q.close().vector_id());
+    }
+    int expected_envs = 0;
+    for (const auto& [id, n] : live) expected_envs += n;
+    EXPECT_GT(live.size(), 0u);
+    EXPECT_EQ(Metric(*server, "lander_envs_live"), expected_envs);
+    // The same kind of traffic as unary calls from another client, which owns nothing.
+    for (int i = 0; i < 300; ++i) {
+      const v1::SessionRequest q = random_request();
+      auto context = ClientContextFor("hostile-unary");
+      grpc::Status status;
+      if (q.has_reset()) {
+        v1::ResetResponse r;
+        status = stub->Reset(context.get(), q.reset(), &r);
+      } else if (q.has_step()) {
+        v1::StepResponse r;
+        status = stub->Step(context.get(), q.step(), &r);
+      } else if (q.has_close()) {
+        v1::CloseResponse r;
+        status = stub->Close(context.get(), q.close(), &r);
+      } else {
+        continue;
+      }
+      EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND) << "not its vectors";
+    }
+    EXPECT_EQ(Metric(*server, "lander_envs_live"), expected_envs) << "no one else's envs moved";
+    EXPECT_TRUE(session.Finish().ok());
+  }
+  // Bytes that are not a protobuf message.
+  {
+    grpc::GenericStub generic(ChannelTo(server->grpc_address()));
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    grpc::CompletionQueue cq;
+    const char garbage[] = "\xff\xff\xff\xff\x0f\x12\x34 not a message";
+    grpc::Slice slice(garbage, sizeof garbage);
+    grpc::ByteBuffer request(&slice, 1);
+    grpc::ByteBuffer response;
+    grpc::Status status;
+    auto call = generic.PrepareUnaryCall(&context, "/lander.v1.LanderService/Step", request, &cq);
+    call->StartCall();
+    call->Finish(&response, &status, nullptr);
+    void* tag;
+    bool ok;
+    ASSERT_TRUE(cq.Next(&tag, &ok));
+    EXPECT_FALSE(status.ok());
+  }
+  EXPECT_TRUE(WaitForMetric(*server, "lander_envs_live", 0.0));
+  EXPECT_EQ(HealthCheck(server->grpc_address(), ""), kServing);
+  uint64_t id = 0;
+  ASSERT_TRUE(UnaryMake(stub.get(), "fine", MakeRequestFor(32, 1), &id).ok());
+  EXPECT_TRUE(UnaryReset(stub.get(), "fine", id).ok());
+  EXPECT_TRUE(UnaryStep(stub.get(), "fine", DiscreteStep(id, std::vector<int32_t>(32, 1))).ok());
 }
 
 // SIGTERM while a session streams and unary calls run: health turns NOT_SERVING, in-flight
