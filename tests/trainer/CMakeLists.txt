@@ -13,3 +13,11 @@ add_executable(trainer_unit_test
 )
 target_link_libraries(trainer_unit_test PRIVATE lander_trainer lander_test_support GTest::gtest_main)
 gtest_discover_tests(trainer_unit_test PROPERTIES LABELS unit)
+
+# Against real lander-server processes on loopback (and the lander-train binary).
+add_executable(trainer_e2e_test e2e_test.cc)
+target_link_libraries(trainer_e2e_test PRIVATE lander_trainer lander_test_support GTest::gtest_main)
+target_compile_definitions(trainer_e2e_test
+  PRIVATE LANDER_TRAIN_BINARY_PATH="$<TARGET_FILE:lander-train>")
+add_dependencies(trainer_e2e_test lander-train)
+gtest_discover_tests(trainer_e2e_test PROPERTIES LABELS integration)
