@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# The README's main job. On a fresh Debian bookworm machine (as root, or with sudo) it installs
+# what the build needs, builds, starts lander-server on loopback, trains the lander against it
+# with the `fast` PPO preset until it is solved (mean of the last 100 returns >= 200), then
+# evaluates the checkpoint for 10 test episodes and records a few landings. The run's folder
+# (runs/<time>/) keeps checkpoint.bin, episodes.csv, updates.csv, training.png, landing.gif and
+# the server's log. Extra arguments go to `lander-train train` (e.g. --preset article,
+# --continuous, --seed 3); LANDER_PORT / LANDER_METRICS_PORT / LANDER_TRAIN_METRICS_PORT move
+# the ports (defaults 50051, 9464, 9465, all on 127.0.0.1).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+bash scripts/install-deps.sh --build-only
+
+BUILD_DIR=${BUILD_DIR:-build}
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake --build "$BUILD_DIR" -j"$(nproc)" --target lander-server lander-client lander-train
+
+port=${LANDER_PORT:-50051}
+server_addr=127.0.0.1:$port
+run_dir=runs/$(date +%Y%m%d-%H%M%S)
+mkdir -p "$run_dir"
+
+"$BUILD_DIR/server/lander-server" --listen "$server_addr" \
+  --metrics "127.0.0.1:${LANDER_METRICS_PORT:-9464}" >"$run_dir/server.out" 2>"$run_dir/server.log" &
+server_pid=$!
+trap 'kill -TERM "$server_pid" 2>/dev/null; wait "$server_pid" 2>/dev/null || true' EXIT
+
+for _ in $(seq 1 100); do
+  if "$BUILD_DIR/client/lander-client" --server "$server_addr" health >/dev/null 2>&1; then break; fi
+  if ! kill -0 "$server_pid" 2>/dev/null; then
+    echo "run.sh: lander-server exited; its log:" >&2
+    cat "$run_dir/server.log" >&2
+    exit 1
+  fi
+  sleep 0.1
+done
+echo "run.sh: lander-server is serving on $server_addr (log: $run_dir/server.log)"
+
+"$BUILD_DIR/trainer/lander-train" train --server "$server_addr" --output "$run_dir" \
+  --metrics "127.0.0.1:${LANDER_TRAIN_METRICS_PORT:-9465}" "$@"
+
+"$BUILD_DIR/trainer/lander-train" eval --server "$server_addr" \
+  --checkpoint "$run_dir/checkpoint.bin" --episodes 10
+
+echo "run.sh: done; results in $run_dir (checkpoint.bin, episodes.csv, updates.csv, training.png)"
