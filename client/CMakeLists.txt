@@ -18,5 +18,6 @@ add_executable(lander-client
   tools/bench.cc
   tools/play.cc
 )
-target_link_libraries(lander-client PRIVATE lander_client CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(lander-client PRIVATE lander_client lander_render CLI11::CLI11
+                                            nlohmann_json::nlohmann_json)
 install(TARGETS lander-client RUNTIME DESTINATION bin)

@@ -100,6 +100,22 @@ Status RemoteVectorEnv::StepContinuous(std::span<const float> actions, VectorSte
   return Receive(out);
 }
 
+Status RemoteVectorEnv::Render(int env_index, v1::ImageFormat format, v1::RenderResponse* out) {
+  LANDER_RETURN_IF_ERROR(CheckUsable(/*needs_idle=*/true));
+  v1::RenderRequest* render = request_.mutable_render();
+  render->set_vector_id(vector_id_);
+  render->set_env_index(env_index);
+  render->set_format(format);
+  LANDER_RETURN_IF_ERROR(session_->Send(request_));
+  LANDER_RETURN_IF_ERROR(session_->Receive(&response_));
+  if (!response_.has_render()) {
+    return Status::Internal("expected a render reply, got response case " +
+                            std::to_string(response_.response_case()));
+  }
+  out->Swap(response_.mutable_render());
+  return Status::Ok();
+}
+
 Status RemoteVectorEnv::Close() {
   if (closed_) return Status::Ok();
   closed_ = true;

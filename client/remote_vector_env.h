@@ -59,6 +59,12 @@ class RemoteVectorEnv final : public VectorEnv {
   Status Receive(VectorStep* out);
   int pending() const { return session_->pending(); }
 
+  // A frame of env `env_index` (Gymnasium's rgb_array picture, 600 x 400, PNG or raw RGB) from
+  // the server's Render, in the stream. The vector must be made with options.render; each call
+  // ages the env's engine particles by one frame, as Gymnasium's render() does. Blocking, like
+  // Reset and Step.
+  Status Render(int env_index, v1::ImageFormat format, v1::RenderResponse* out);
+
   // Closes the vector and ends the stream now, returning how that went (the destructor does
   // the same and drops the status). Later calls fail with FAILED_PRECONDITION.
   Status Close();

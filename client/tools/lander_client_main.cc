@@ -69,6 +69,9 @@ int main(int argc, char** argv) {
   play_cmd->add_flag("--wind", play.wind, "enable_wind=True (default wind and turbulence)");
   play_cmd->add_option("--seed", play_seed,
                        "Episode k (from 0) is reset with seed S + k; default: fresh entropy");
+  play_cmd->add_option("--record", play.record,
+                       "Write an animated GIF of the first 3 episodes to this file (every "
+                       "second frame, real time; the server draws them)");
 
   CLI::App* bench_cmd = app.add_subcommand(
       "bench", "Round trips and env steps per second, remote vs in-process, as a table");

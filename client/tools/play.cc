@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "client/remote_vector_env.h"
+#include "server/render/recording.h"
 #include "server/sim/heuristic.h"
 
 namespace lander {
@@ -20,6 +21,48 @@ std::string Format(const char* format, double value) {
   std::snprintf(buffer, sizeof(buffer), format, value);
   return buffer;
 }
+
+// Frames of env 0 for --record. Every step is rendered, so particles age per step as in
+// Gymnasium's videos; raw RGB spares the server the PNG encoding of the frames not kept.
+class Recording {
+ public:
+  Status Open(const std::string& path) {
+    return render::GifRecorder::Open(path, render::FrameRenderer::kWidth,
+                                     render::FrameRenderer::kHeight, policy_.delay_cs(), &gif_);
+  }
+  bool active() const { return gif_ != nullptr; }
+  Status Capture(RemoteVectorEnv* env, int episode, int step, bool episode_over) {
+    if (gif_ == nullptr || !policy_.Records(episode)) return Status::Ok();
+    LANDER_RETURN_IF_ERROR(env->Render(0, v1::IMAGE_FORMAT_RGB, &response_));
+    if (!policy_.Keeps(episode, step, episode_over)) return Status::Ok();
+    frame_.Resize(response_.width(), response_.height());
+    if (response_.data().size() != frame_.pixels.size()) {
+      return Status::DataLoss("the server sent a " + std::to_string(response_.data().size()) +
+                              "-byte RGB frame for " + std::to_string(response_.width()) + " x " +
+                              std::to_string(response_.height()));
+    }
+    std::copy(response_.data().begin(), response_.data().end(), frame_.pixels.begin());
+    for (int i = 0; i <= (episode_over ? policy_.hold_frames : 0); ++i) {
+      LANDER_RETURN_IF_ERROR(gif_->AddFrame(frame_));
+    }
+    if (episode_over) ++episodes_;
+    return Status::Ok();
+  }
+  Status Close(std::ostream& out) {
+    if (gif_ == nullptr) return Status::Ok();
+    LANDER_RETURN_IF_ERROR(gif_->Close());
+    out << "Recorded " << episodes_ << " episode(s), " << gif_->frames() << " frames, to "
+        << gif_->path() << std::endl;
+    return Status::Ok();
+  }
+
+ private:
+  const render::RecordingPolicy policy_;
+  std::unique_ptr<render::GifRecorder> gif_;
+  v1::RenderResponse response_;
+  render::RgbFrame frame_;
+  int episodes_ = 0;
+};
 
 }  // namespace
 
@@ -33,11 +76,14 @@ Status RunPlay(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions&
   VectorEnvSpec spec;
   spec.options.continuous = options.continuous;
   spec.options.enable_wind = options.wind;
+  spec.options.render = !options.record.empty();
   spec.num_envs = 1;
   // Episodes are reset explicitly, each with its own seed.
   spec.autoreset = AutoresetMode::kDisabled;
   std::unique_ptr<RemoteVectorEnv> env;
   LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel, spec, &env));
+  Recording recording;
+  if (!options.record.empty()) LANDER_RETURN_IF_ERROR(recording.Open(options.record));
 
   std::mt19937_64 rng(options.seed.has_value() ? *options.seed : std::random_device{}());
   std::uniform_int_distribution<int32_t> discrete(0, kNumDiscreteActions - 1);
@@ -49,6 +95,7 @@ Status RunPlay(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions&
     ResetArgs reset;
     if (options.seed.has_value()) reset.seed = *options.seed + static_cast<uint64_t>(episode);
     LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
+    LANDER_RETURN_IF_ERROR(recording.Capture(env.get(), episode, 0, false));
     double total = 0.0;
     int length = 0;
     bool done = false;
@@ -72,6 +119,7 @@ Status RunPlay(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions&
       total += step.rewards[0];
       ++length;
       done = step.terminated[0] != 0 || step.truncated[0] != 0;
+      LANDER_RETURN_IF_ERROR(recording.Capture(env.get(), episode, length, done));
     }
     returns.push_back(total);
     lengths.push_back(length);
@@ -94,6 +142,7 @@ Status RunPlay(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions&
       << Format("%.1f", *std::max_element(returns.begin(), returns.end())) << "), " << solved
       << " of " << returns.size() << " at or above " << Format("%.0f", kRewardThreshold)
       << ", mean length " << Format("%.1f", mean_length) << " steps" << std::endl;
+  LANDER_RETURN_IF_ERROR(recording.Close(out));
   return env->Close();
 }
 

@@ -2,9 +2,12 @@
 
 #include "server/render/gif_recorder.h"
 
+#include <fcntl.h>
 #include <gif_lib.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 #include <unordered_map>
 #include <utility>
@@ -38,9 +41,15 @@ Status GifRecorder::Open(const std::string& path, int width, int height, int del
     return Status::InvalidArgument("GIF frame delay " + std::to_string(delay_cs) +
                                    " cs is outside 1..65535 hundredths of a second");
   }
+  // giflib would create the file 0600; a recording is meant to be shared.
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    return Status::Internal("cannot create the GIF file " + path + ": " + std::strerror(errno));
+  }
   int error = 0;
-  GifFileType* gif = EGifOpenFileName(path.c_str(), /*TestExistence=*/false, &error);
+  GifFileType* gif = EGifOpenFileHandle(fd, &error);  // owns fd from here on
   if (gif == nullptr) {
+    ::close(fd);
     return Status::Internal("cannot create the GIF file " + path + ": " + GifErrorString(error));
   }
   std::unique_ptr<GifRecorder> recorder(new GifRecorder(path, gif, width, height, delay_cs));
@@ -191,6 +200,61 @@ Status GifRecorder::Close() {
   int error = 0;
   const int result = EGifCloseFile(std::exchange(gif_, nullptr), &error);
   if (result == GIF_ERROR) return GifError("closing the file", error);
+  return Status::Ok();
+}
+
+Status ReadGif(const std::string& path, std::vector<RgbFrame>* frames) {
+  frames->clear();
+  int error = 0;
+  GifFileType* gif = DGifOpenFileName(path.c_str(), &error);
+  if (gif == nullptr) {
+    return Status::NotFound("cannot open the GIF file " + path + ": " + GifErrorString(error));
+  }
+  struct Closer {
+    GifFileType* gif;
+    ~Closer() {
+      int ignored = 0;
+      DGifCloseFile(gif, &ignored);
+    }
+  } closer{gif};
+  if (DGifSlurp(gif) == GIF_ERROR) {
+    return Status::DataLoss("GIF " + path + " is not readable: " + GifErrorString(gif->Error));
+  }
+  RgbFrame screen;  // starts black, as the background of our recordings
+  screen.Resize(gif->SWidth, gif->SHeight);
+  for (int i = 0; i < gif->ImageCount; ++i) {
+    const SavedImage& image = gif->SavedImages[i];
+    const GifImageDesc& d = image.ImageDesc;
+    GraphicsControlBlock gcb{};
+    gcb.TransparentColor = NO_TRANSPARENT_COLOR;
+    if (DGifSavedExtensionToGCB(gif, i, &gcb) == GIF_ERROR) gcb.DisposalMode = DISPOSAL_UNSPECIFIED;
+    const ColorMapObject* map = d.ColorMap != nullptr ? d.ColorMap : gif->SColorMap;
+    if (map == nullptr || d.Left + d.Width > screen.width || d.Top + d.Height > screen.height) {
+      return Status::DataLoss("GIF " + path + ": image " + std::to_string(i) +
+                              " has no palette or lies outside the screen");
+    }
+    const RgbFrame before = gcb.DisposalMode == DISPOSE_PREVIOUS ? screen : RgbFrame{};
+    for (int y = 0; y < d.Height; ++y) {
+      for (int x = 0; x < d.Width; ++x) {
+        const int index = image.RasterBits[y * d.Width + x];
+        if (index == gcb.TransparentColor || index >= map->ColorCount) continue;
+        uint8_t* dst =
+            screen.pixels.data() + (static_cast<size_t>(d.Top + y) * screen.width + d.Left + x) * 3;
+        dst[0] = map->Colors[index].Red;
+        dst[1] = map->Colors[index].Green;
+        dst[2] = map->Colors[index].Blue;
+      }
+    }
+    frames->push_back(screen);
+    if (gcb.DisposalMode == DISPOSE_BACKGROUND) {
+      for (int y = d.Top; y < d.Top + d.Height; ++y) {
+        std::fill_n(screen.pixels.data() + (static_cast<size_t>(y) * screen.width + d.Left) * 3,
+                    d.Width * 3, uint8_t{0});
+      }
+    } else if (gcb.DisposalMode == DISPOSE_PREVIOUS) {
+      screen = before;
+    }
+  }
   return Status::Ok();
 }
 

@@ -7,6 +7,7 @@
 // previous frame is stored, with unchanged pixels transparent, so the terrain is written once.
 //
 // Usage: Open, AddFrame for each frame, Close (the destructor closes too, losing errors).
+// ReadGif plays a GIF back into frames (for tests and for stills of a recording).
 // Thread-safety: one thread at a time.
 
 #ifndef LANDER_RENDER_GIF_RECORDER_H_
@@ -14,6 +15,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "server/render/frame.h"
 #include "server/sim/status.h"
@@ -53,6 +55,10 @@ class GifRecorder {
   int frames_ = 0;
   RgbFrame previous_;  // the last frame added
 };
+
+// Plays a GIF as a browser does (frame placement, transparency, disposal) and returns what is
+// on screen after each image. NOT_FOUND / DATA_LOSS name the path.
+Status ReadGif(const std::string& path, std::vector<RgbFrame>* frames);
 
 }  // namespace lander::render
 

@@ -31,14 +31,17 @@ std::string TempPath(const std::string& name) {
 struct Decoded {
   int width = 0, height = 0;
   bool loops_forever = false;
-  std::vector<RgbFrame> frames;  // what a viewer sees after each image
+  std::vector<RgbFrame> frames;  // what a viewer sees after each image (ReadGif)
   std::vector<int> delays_cs;
   std::vector<int> image_areas;  // width x height of each stored image
 };
 
-// Plays the GIF the way a browser does (disposal "do not dispose", transparency).
+// The frames as ReadGif plays them, plus what the file says about looping, timing and the
+// area each image stores.
 Decoded Decode(const std::string& path) {
   Decoded out;
+  const Status read = ReadGif(path, &out.frames);
+  EXPECT_TRUE(read.ok()) << read.ToString();
   int error = 0;
   GifFileType* gif = DGifOpenFileName(path.c_str(), &error);
   EXPECT_NE(gif, nullptr) << GifErrorString(error);
@@ -46,8 +49,7 @@ Decoded Decode(const std::string& path) {
   EXPECT_EQ(DGifSlurp(gif), GIF_OK) << GifErrorString(gif->Error);
   out.width = gif->SWidth;
   out.height = gif->SHeight;
-  RgbFrame canvas;
-  canvas.Resize(out.width, out.height);
+  EXPECT_EQ(gif->ImageCount, static_cast<int>(out.frames.size()));
   for (int i = 0; i < gif->ImageCount; ++i) {
     const SavedImage& image = gif->SavedImages[i];
     for (int e = 0; e < image.ExtensionBlockCount; ++e) {
@@ -62,21 +64,7 @@ Decoded Decode(const std::string& path) {
     EXPECT_EQ(DGifSavedExtensionToGCB(gif, i, &gcb), GIF_OK);
     EXPECT_EQ(gcb.DisposalMode, DISPOSE_DO_NOT);
     out.delays_cs.push_back(gcb.DelayTime);
-    const GifImageDesc& d = image.ImageDesc;
-    const ColorMapObject* map = d.ColorMap != nullptr ? d.ColorMap : gif->SColorMap;
-    EXPECT_NE(map, nullptr);
-    out.image_areas.push_back(d.Width * d.Height);
-    for (int y = 0; y < d.Height; ++y) {
-      for (int x = 0; x < d.Width; ++x) {
-        const int index = image.RasterBits[y * d.Width + x];
-        if (index == gcb.TransparentColor) continue;
-        uint8_t* dst = canvas.pixels.data() + ((d.Top + y) * out.width + d.Left + x) * 3;
-        dst[0] = map->Colors[index].Red;
-        dst[1] = map->Colors[index].Green;
-        dst[2] = map->Colors[index].Blue;
-      }
-    }
-    out.frames.push_back(canvas);
+    out.image_areas.push_back(image.ImageDesc.Width * image.ImageDesc.Height);
   }
   DGifCloseFile(gif, &error);
   return out;
@@ -199,6 +187,8 @@ TEST(GifRecorderTest, RejectsBadArguments) {
             StatusCode::kInvalidArgument);
   EXPECT_EQ(GifRecorder::Open(TempPath("bad.gif"), 10, 10, 0, &recorder).code(),
             StatusCode::kInvalidArgument);
+  std::vector<RgbFrame> frames;
+  EXPECT_EQ(ReadGif("/nonexistent-dir/x.gif", &frames).code(), StatusCode::kNotFound);
   const std::string path = TempPath("size.gif");
   ASSERT_TRUE(GifRecorder::Open(path, 10, 10, 4, &recorder).ok());
   RgbFrame wrong;
