@@ -20,8 +20,10 @@ double SecondsSince(Clock::time_point start) {
 // through raw pointers: the object deletes itself in OnDone, after Finish has been sent.
 class UnaryCall final : public grpc::ServerUnaryReactor, public Completion {
  public:
-  UnaryCall(ServerMetrics* metrics, Method method)
-      : metrics_(metrics), method_(method), start_(Clock::now()) {}
+  UnaryCall(ServerMetrics* metrics, Method method, ActiveCalls* active_calls)
+      : metrics_(metrics), method_(method), start_(Clock::now()), active_calls_(active_calls) {
+    active_calls_->Begin();
+  }
 
   void OnComplete(const Status& status) override {
     if (metrics_ != nullptr) {
@@ -29,7 +31,11 @@ class UnaryCall final : public grpc::ServerUnaryReactor, public Completion {
     }
     Finish(ToGrpcStatus(status));  // may delete this
   }
-  void OnDone() override { delete this; }
+  void OnDone() override {
+    ActiveCalls* active_calls = active_calls_;
+    delete this;
+    active_calls->End();
+  }
 
  private:
   ~UnaryCall() override = default;
@@ -37,6 +43,7 @@ class UnaryCall final : public grpc::ServerUnaryReactor, public Completion {
   ServerMetrics* const metrics_;
   const Method method_;
   const Clock::time_point start_;
+  ActiveCalls* const active_calls_;
 };
 
 }  // namespace
@@ -92,7 +99,7 @@ grpc::ServerUnaryReactor* LanderServiceImpl::Close(grpc::CallbackServerContext* 
 grpc::ServerUnaryReactor* LanderServiceImpl::Reset(grpc::CallbackServerContext* context,
                                                    const v1::ResetRequest* request,
                                                    v1::ResetResponse* response) {
-  auto* call = new UnaryCall(metrics_, Method::kReset);
+  auto* call = new UnaryCall(metrics_, Method::kReset, &active_calls_);
   const std::string client = ClientIdOf(*context);
   runner_->Reset(Caller{client, 0}, *request, response, call);
   return call;
@@ -101,7 +108,7 @@ grpc::ServerUnaryReactor* LanderServiceImpl::Reset(grpc::CallbackServerContext* 
 grpc::ServerUnaryReactor* LanderServiceImpl::Step(grpc::CallbackServerContext* context,
                                                   const v1::StepRequest* request,
                                                   v1::StepResponse* response) {
-  auto* call = new UnaryCall(metrics_, Method::kStep);
+  auto* call = new UnaryCall(metrics_, Method::kStep, &active_calls_);
   const std::string client = ClientIdOf(*context);
   runner_->Step(Caller{client, 0}, *request, response, call);
   return call;
@@ -110,7 +117,7 @@ grpc::ServerUnaryReactor* LanderServiceImpl::Step(grpc::CallbackServerContext* c
 grpc::ServerUnaryReactor* LanderServiceImpl::Render(grpc::CallbackServerContext* context,
                                                     const v1::RenderRequest* request,
                                                     v1::RenderResponse* response) {
-  auto* call = new UnaryCall(metrics_, Method::kRender);
+  auto* call = new UnaryCall(metrics_, Method::kRender, &active_calls_);
   const std::string client = ClientIdOf(*context);
   runner_->Render(Caller{client, 0}, *request, response, call);
   return call;
@@ -118,7 +125,7 @@ grpc::ServerUnaryReactor* LanderServiceImpl::Render(grpc::CallbackServerContext*
 
 grpc::ServerBidiReactor<v1::SessionRequest, v1::SessionResponse>* LanderServiceImpl::Session(
     grpc::CallbackServerContext* context) {
-  return new SessionReactor(runner_, metrics_, ClientIdOf(*context),
+  return new SessionReactor(runner_, metrics_, &active_calls_, ClientIdOf(*context),
                             next_session_id_.fetch_add(1, std::memory_order_relaxed));
 }
 

@@ -7,8 +7,8 @@
 //
 // Client identity: metadata `x-lander-client-id` (if non-empty), else the call's peer address.
 //
-// Thread-safety: gRPC calls the handlers from many threads; the class has no mutable state
-// besides an atomic session counter.
+// Thread-safety: gRPC calls the handlers from many threads; the class's own state is a
+// session counter and the count of live reactors.
 
 #ifndef LANDER_SERVER_LANDER_SERVICE_H_
 #define LANDER_SERVER_LANDER_SERVICE_H_
@@ -18,6 +18,7 @@
 #include <string>
 
 #include "lander/v1/lander.grpc.pb.h"
+#include "server/active_calls.h"
 #include "server/request_runner.h"
 #include "server/server_metrics.h"
 
@@ -54,6 +55,10 @@ class LanderServiceImpl final : public v1::LanderService::CallbackService {
   grpc::ServerBidiReactor<v1::SessionRequest, v1::SessionResponse>* Session(
       grpc::CallbackServerContext* context) override;
 
+  // Blocks until every call answered off the handler thread (Reset, Step, Render, Session)
+  // has run its OnDone. Call after grpc::Server::Shutdown, before destroying the runner.
+  void WaitForCallsToEnd() { active_calls_.WaitForNone(); }
+
  private:
   // Finishes a request that was answered inline.
   grpc::ServerUnaryReactor* FinishInline(grpc::CallbackServerContext* context, Method method,
@@ -63,6 +68,7 @@ class LanderServiceImpl final : public v1::LanderService::CallbackService {
   RequestRunner* const runner_;
   ServerMetrics* const metrics_;
   std::atomic<uint64_t> next_session_id_{1};
+  ActiveCalls active_calls_;
 };
 
 }  // namespace lander::server

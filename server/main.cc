@@ -114,7 +114,8 @@ int Serve(const Flags& flags) {
                             std::chrono::duration<double>(flags.grace_period_seconds));
   server->Shutdown(deadline);
   server->Wait();
-  registry.StopReaper();  // it disposes of vectors through the pool, which goes next
+  service.WaitForCallsToEnd();  // OnDone of the last reactors may still be running
+  registry.StopReaper();        // it disposes of vectors through the pool, which goes next
   spdlog::info("drained; {} env(s) still allocated are freed now, exiting", registry.envs_live());
   // Stopping civetweb takes 2 s once it has served a request (its poll quantum); the process
   // ends right after this, so the exposer is left to the OS instead of delaying every exit.

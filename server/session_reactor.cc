@@ -13,12 +13,15 @@ using Clock = std::chrono::steady_clock;
 
 }  // namespace
 
-SessionReactor::SessionReactor(RequestRunner* runner, ServerMetrics* metrics, std::string client_id,
+SessionReactor::SessionReactor(RequestRunner* runner, ServerMetrics* metrics,
+                               ActiveCalls* active_calls, std::string client_id,
                                uint64_t session_id)
     : runner_(runner),
       metrics_(metrics),
+      active_calls_(active_calls),
       client_id_(std::move(client_id)),
       session_id_(session_id) {
+  active_calls_->Begin();
   if (metrics_ != nullptr) metrics_->SessionOpened();
   spdlog::debug("session {} opened by client '{}'", session_id_, client_id_);
   std::lock_guard<std::mutex> lock(mu_);
@@ -171,7 +174,9 @@ void SessionReactor::OnDone() {
   runner_->CloseSession(session_id_);
   if (metrics_ != nullptr) metrics_->SessionClosed();
   spdlog::debug("session {} of client '{}' ended", session_id_, client_id_);
+  ActiveCalls* active_calls = active_calls_;
   delete this;
+  active_calls->End();
 }
 
 }  // namespace lander::server

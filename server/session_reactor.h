@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "lander/v1/lander.pb.h"
+#include "server/active_calls.h"
 #include "server/completion.h"
 #include "server/request_runner.h"
 #include "server/server_metrics.h"
@@ -40,8 +41,9 @@ class SessionReactor final
  public:
   static constexpr size_t kMaxQueuedReplies = 16;
 
-  SessionReactor(RequestRunner* runner, ServerMetrics* metrics, std::string client_id,
-                 uint64_t session_id);
+  // Counts itself in `active_calls` until the end of OnDone.
+  SessionReactor(RequestRunner* runner, ServerMetrics* metrics, ActiveCalls* active_calls,
+                 std::string client_id, uint64_t session_id);
 
   void OnReadDone(bool ok) override;
   void OnWriteDone(bool ok) override;
@@ -61,6 +63,7 @@ class SessionReactor final
 
   RequestRunner* const runner_;
   ServerMetrics* const metrics_;
+  ActiveCalls* const active_calls_;
   const std::string client_id_;
   const uint64_t session_id_;
 

@@ -536,7 +536,7 @@ TEST(ServerLifecycleTest, RandomAndMalformedRequestsNeverHurtTheServer) {
 // SIGTERM while a session streams and unary calls run: health turns NOT_SERVING, in-flight
 // calls finish within the grace period, and the server exits 0.
 TEST(ServerLifecycleTest, GracefulShutdownWithCallsInFlight) {
-  auto server = StartServerOrDie({"--grace-period", "1.5"});
+  auto server = StartServerOrDie({"--grace-period", "1.5", "--max-batch", "1024"});
   auto stub = NewStub(server->grpc_address());
 
   // A health Watch stream sees SERVING now and NOT_SERVING once draining begins.
@@ -584,36 +584,51 @@ TEST(ServerLifecycleTest, GracefulShutdownWithCallsInFlight) {
       }
     }
   });
-  // Unary steps of 64 envs (about a millisecond of physics each), so that one is likely in
-  // flight when SIGTERM lands. A call started before SIGTERM must succeed; one started after
-  // may be refused (UNAVAILABLE, or CANCELLED when it races the server's GOAWAY).
-  std::atomic<bool> sigterm_sent{false};
+  // Unary steps of 1024 envs, each several milliseconds of physics. SIGTERM is sent while
+  // one of them has been running for 2 ms (so the server is executing it): that call must
+  // succeed. Calls started after SIGTERM may be refused (UNAVAILABLE, or CANCELLED when they
+  // race the server's GOAWAY).
+  std::atomic<int> calls_started{0};
+  std::atomic<bool> in_call{false};
+  std::atomic<int64_t> call_started_ns{0};
+  std::atomic<int> in_flight_call{-1};  // index of the call running at SIGTERM
+  std::atomic<int> in_flight_code{-1};
+  auto now_ns = [] { return Clock::now().time_since_epoch().count(); };
   std::thread unary([&] {
     uint64_t id = 0;
-    if (!UnaryMake(stub.get(), "drain-unary", MakeRequestFor(64, 2), &id).ok()) return;
+    if (!UnaryMake(stub.get(), "drain-unary", MakeRequestFor(1024, 2), &id).ok()) return;
     (void)UnaryReset(stub.get(), "drain-unary", id);
-    const v1::StepRequest step = DiscreteStep(id, std::vector<int32_t>(64, 0));
+    const v1::StepRequest step = DiscreteStep(id, std::vector<int32_t>(1024, 0));
     while (!stop.load()) {
-      const bool started_before_sigterm = !sigterm_sent.load();
+      const int index = calls_started.load();
+      call_started_ns = now_ns();
+      in_call = true;
       grpc::Status s = UnaryStep(stub.get(), "drain-unary", step);
+      in_call = false;
+      calls_started = index + 1;
+      if (index == in_flight_call.load()) in_flight_code = s.error_code();
       if (s.ok()) {
         ++unary_ok;
         continue;
       }
-      const bool refused = s.error_code() == grpc::StatusCode::UNAVAILABLE ||
-                           s.error_code() == grpc::StatusCode::CANCELLED;
-      if (started_before_sigterm || !refused) {
+      if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
+          s.error_code() != grpc::StatusCode::CANCELLED) {
         ++unary_unexpected;
-        ADD_FAILURE() << "unary step started " << (started_before_sigterm ? "before" : "after")
-                      << " SIGTERM ended with " << s.error_code() << ": " << s.error_message();
+        ADD_FAILURE() << "unary step ended with " << s.error_code() << ": " << s.error_message();
       }
       break;
     }
   });
   std::this_thread::sleep_for(milliseconds(400));
   ASSERT_GT(session_steps.load(), 0);
+  ASSERT_GT(calls_started.load(), 0);
+  const auto give_up = Clock::now() + milliseconds(5000);
+  while (!(in_call.load() && now_ns() - call_started_ns.load() > 2'000'000) &&
+         Clock::now() < give_up) {
+    std::this_thread::yield();
+  }
+  in_flight_call = calls_started.load();
   const auto sigterm_at = Clock::now();
-  sigterm_sent = true;
   server->Signal(SIGTERM);
 
   watch->Read(&watched, nullptr);
@@ -632,6 +647,7 @@ TEST(ServerLifecycleTest, GracefulShutdownWithCallsInFlight) {
   EXPECT_EQ(session_errors.load(), 0);
   EXPECT_EQ(unary_unexpected.load(), 0);
   EXPECT_GT(unary_ok.load(), 0);
+  EXPECT_EQ(in_flight_code.load(), 0) << "the unary call in flight at SIGTERM must complete";
   watch_context.TryCancel();
   grpc::Status watch_status;
   watch->Finish(&watch_status, nullptr);
