@@ -40,11 +40,12 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
 
   nn::Rng rng(options.seed);
   ActionBatch act;
-  Matrix<float> obs;
+  Matrix<float> raw, obs;
   for (int episode = 1; episode <= options.episodes; ++episode) {
     double total = 0;
     while (true) {
-      obs = Eigen::Map<const Matrix<float>>(step.observations.data(), kObservationSize, 1);
+      raw = Eigen::Map<const Matrix<float>>(step.observations.data(), kObservationSize, 1);
+      agent.PrepareObservations(raw, &obs);
       agent.Act(obs, nn::Mode::kEval, options.deterministic, /*with_value=*/false, &rng, &act);
       LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.clipped, &step)
                                                 : env->StepDiscrete(act.discrete, &step));

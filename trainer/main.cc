@@ -263,6 +263,10 @@ int main(int argc, char** argv) {
       ->add_flag("--reward-norm,!--no-reward-norm", f.normalize_rewards,
                  "scale rewards by the running std of the discounted return (fast)")
       ->capture_default_str();
+  train
+      ->add_flag("--obs-norm,!--no-obs-norm", f.normalize_observations,
+                 "normalise observations by their running mean and std (fast)")
+      ->capture_default_str();
   train->add_option("--hidden", hidden, "hidden layer widths, comma-separated (fast)")
       ->capture_default_str();
   train

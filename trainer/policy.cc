@@ -27,10 +27,35 @@ std::vector<LayerSpec> MlpSpec(int in, const std::vector<int>& hidden, int out,
   return specs;
 }
 
+void ObservationFilter::Update(const Matrix<float>& raw) {
+  const double n = static_cast<double>(raw.cols());
+  if (n == 0) return;
+  const Eigen::MatrixXd x = raw.cast<double>();
+  const Eigen::VectorXd batch_mean = x.rowwise().mean();
+  const Eigen::VectorXd batch_var = (x.colwise() - batch_mean).array().square().rowwise().sum() / n;
+  const Eigen::VectorXd delta = batch_mean - mean_;
+  const double total = count_ + n;
+  mean_ += delta * (n / total);
+  variance_ = (variance_ * count_ + batch_var * n +
+               delta.array().square().matrix() * (count_ * n / total)) /
+              total;
+  count_ = total;
+}
+
+void ObservationFilter::Apply(const Matrix<float>& raw, Matrix<float>* out) const {
+  const Eigen::ArrayXf mean = mean_.cast<float>().array();
+  const Eigen::ArrayXf inv_std = (variance_.array() + 1e-8).rsqrt().cast<float>();
+  out->resize(raw.rows(), raw.cols());
+  for (Eigen::Index j = 0; j < raw.cols(); ++j) {
+    out->col(j).array() = ((raw.col(j).array() - mean) * inv_std).max(-10.0f).min(10.0f);
+  }
+}
+
 ActorCritic::ActorCritic(const PolicySpec& spec)
     : spec_(spec),
       actor_(spec.observation_size, spec.actor),
-      critic_(spec.observation_size, spec.critic) {
+      critic_(spec.observation_size, spec.critic),
+      filter_(spec.observation_size) {
   log_std_.name = "log_std";
   if (continuous()) {
     log_std_.Resize(spec.action_size, 1);
@@ -87,6 +112,14 @@ std::vector<std::pair<std::string, nn::Parameter<float>*>> ActorCritic::named_pa
   add("critic", critic_);
   if (continuous()) out.emplace_back("log_std", &log_std_);
   return out;
+}
+
+void ActorCritic::PrepareObservations(const Matrix<float>& raw, Matrix<float>* out) const {
+  if (spec_.normalize_observations) {
+    filter_.Apply(raw, out);
+  } else {
+    *out = raw;
+  }
 }
 
 void ActorCritic::Act(const Matrix<float>& observations, nn::Mode mode, bool deterministic,

@@ -30,6 +30,34 @@ struct PolicySpec {
   std::vector<nn::LayerSpec> actor;   // observation_size -> action_size
   std::vector<nn::LayerSpec> critic;  // observation_size -> 1
   double initial_log_std = 0.0;       // continuous only
+  // Feed the networks (obs - running mean) / running std, clipped to +-10 (VecNormalize's
+  // norm_obs); the statistics travel with the checkpoint.
+  bool normalize_observations = false;
+};
+
+// Running per-feature mean and variance of the observations, and the normalisation they give.
+class ObservationFilter {
+ public:
+  explicit ObservationFilter(int size = 0)
+      : mean_(Eigen::VectorXd::Zero(size)), variance_(Eigen::VectorXd::Ones(size)) {}
+  // Folds in a batch of raw observations (size x N).
+  void Update(const Matrix<float>& raw);
+  // out = clip((raw - mean) / sqrt(var + 1e-8), -10, 10).
+  void Apply(const Matrix<float>& raw, Matrix<float>* out) const;
+
+  const Eigen::VectorXd& mean() const { return mean_; }
+  const Eigen::VectorXd& variance() const { return variance_; }
+  double count() const { return count_; }
+  void Set(const Eigen::VectorXd& mean, const Eigen::VectorXd& variance, double count) {
+    mean_ = mean;
+    variance_ = variance;
+    count_ = count;
+  }
+
+ private:
+  Eigen::VectorXd mean_;
+  Eigen::VectorXd variance_;
+  double count_ = 1e-4;
 };
 
 // Dense layers of the given widths with `activation` after each hidden one (and a dropout of
@@ -63,6 +91,11 @@ class ActorCritic {
   nn::Sequential<float>& actor() { return actor_; }
   nn::Sequential<float>& critic() { return critic_; }
   nn::Parameter<float>& log_std() { return log_std_; }
+  ObservationFilter& observation_filter() { return filter_; }
+
+  // What the networks see for raw observations (observation_size x N): normalised if the
+  // spec asks for it, else a copy.
+  void PrepareObservations(const Matrix<float>& raw, Matrix<float>* out) const;
 
   // The actor's parameters include log_std for continuous actions.
   std::vector<nn::Parameter<float>*> actor_parameters();
@@ -84,6 +117,7 @@ class ActorCritic {
   nn::Sequential<float> actor_;
   nn::Sequential<float> critic_;
   nn::Parameter<float> log_std_;
+  ObservationFilter filter_;
   // Acting buffers, reused across calls.
   nn::Tape<float> act_actor_tape_;
   nn::Tape<float> act_critic_tape_;

@@ -47,6 +47,7 @@ PolicySpec FastPolicySpec(const PpoConfig& config, bool continuous) {
   spec.actor = MlpSpec(kObservationSize, config.hidden, spec.action_size, nn::LayerKind::kTanh);
   spec.critic = MlpSpec(kObservationSize, config.hidden, 1, nn::LayerKind::kTanh);
   spec.initial_log_std = config.initial_log_std;
+  spec.normalize_observations = config.normalize_observations;
   return spec;
 }
 
@@ -75,8 +76,8 @@ FastPpo::FastPpo(const PpoConfig& config, bool continuous, uint64_t seed)
 }
 
 void FastPpo::Begin(const VectorStep& first) {
-  current_obs_ = Eigen::Map<const Matrix<float>>(first.observations.data(), kObservationSize,
-                                                 config_.num_envs);
+  raw_obs_ = Eigen::Map<const Matrix<float>>(first.observations.data(), kObservationSize,
+                                             config_.num_envs);
   tracker_.Reset(config_.num_envs);
   reward_scaler_.ResetReturns();
 }
@@ -100,7 +101,10 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
         "fast preset needs SAME_STEP autoreset (final observations bootstrap truncations)");
   }
   const int n = config_.num_envs;
+  const bool normalize = agent_.spec().normalize_observations;
   for (int t = 0; t < config_.rollout_steps; ++t) {
+    if (normalize) agent_.observation_filter().Update(raw_obs_);
+    agent_.PrepareObservations(raw_obs_, &current_obs_);
     agent_.Act(current_obs_, Mode::kEval, /*deterministic=*/false, /*with_value=*/true, &rng_,
                &act_);
     const int base = t * n;
@@ -137,12 +141,13 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
     }
     if (!truncated_envs_.empty()) {
       const int k = static_cast<int>(truncated_envs_.size());
-      final_obs_.resize(kObservationSize, k);
+      raw_final_obs_.resize(kObservationSize, k);
       for (int i = 0; i < k; ++i) {
-        final_obs_.col(i) = Eigen::Map<const Eigen::VectorXf>(
+        raw_final_obs_.col(i) = Eigen::Map<const Eigen::VectorXf>(
             step_.final_observations.data() + truncated_envs_[i] * kObservationSize,
             kObservationSize);
       }
+      agent_.PrepareObservations(raw_final_obs_, &final_obs_);
       agent_.Value(final_obs_, Mode::kEval, &rng_, &final_values_);
       for (int i = 0; i < k; ++i) {
         ro.rewards[base + truncated_envs_[i]] +=
@@ -150,8 +155,9 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
       }
     }
     tracker_.Observe(step_, out->env_steps, &out->episodes);
-    current_obs_ = Eigen::Map<const Matrix<float>>(step_.observations.data(), kObservationSize, n);
+    raw_obs_ = Eigen::Map<const Matrix<float>>(step_.observations.data(), kObservationSize, n);
   }
+  agent_.PrepareObservations(raw_obs_, &current_obs_);
   agent_.Value(current_obs_, Mode::kEval, &rng_, &last_values_);
   Rollout& ro = rollout_;
   ComputeGae(config_.rollout_steps, n, config_.gamma, config_.gae_lambda, ro.rewards, ro.values,

@@ -40,6 +40,8 @@ struct PpoConfig {
   // Divide rewards by the running std of the discounted return (the value net then learns
   // returns of order one); episode returns in logs and metrics stay unscaled.
   bool normalize_rewards = false;
+  // Normalise observations by their running mean and std (see PolicySpec).
+  bool normalize_observations = false;
   std::vector<int> hidden = {64, 64};
   double initial_log_std = 0.0;  // continuous actions
 };
@@ -48,7 +50,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(PpoConfig, num_envs, rollout_ste
                                                 minibatches, learning_rate, anneal_learning_rate,
                                                 gamma, gae_lambda, clip, value_coef, entropy_coef,
                                                 max_grad_norm, adam_eps, normalize_advantages,
-                                                normalize_rewards, hidden, initial_log_std)
+                                                normalize_rewards, normalize_observations, hidden,
+                                                initial_log_std)
 
 // INVALID_ARGUMENT naming the first bad field.
 Status ValidatePpoConfig(const PpoConfig& config);
@@ -90,11 +93,12 @@ class FastPpo final : public Algorithm {
   RewardScaler reward_scaler_;
 
   // Acting state.
-  Matrix<float> current_obs_;  // 8 x num_envs
+  Matrix<float> raw_obs_;      // 8 x num_envs, as the envs returned them
+  Matrix<float> current_obs_;  // 8 x num_envs, as the networks see them
   VectorStep step_;
   ActionBatch act_;
   EpisodeTracker tracker_;
-  Matrix<float> final_obs_, final_values_, last_values_;
+  Matrix<float> raw_final_obs_, final_obs_, final_values_, last_values_;
   std::vector<int> truncated_envs_;
 
   // Minibatch buffers.

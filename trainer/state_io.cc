@@ -50,9 +50,13 @@ std::vector<nn::LayerSpec> LayersFromJson(const nlohmann::json& j) {
 }  // namespace
 
 void to_json(nlohmann::json& j, const PolicySpec& spec) {
-  j = {{"action_kind", spec.action_kind},     {"observation_size", spec.observation_size},
-       {"action_size", spec.action_size},     {"actor", LayersToJson(spec.actor)},
-       {"critic", LayersToJson(spec.critic)}, {"initial_log_std", spec.initial_log_std}};
+  j = {{"action_kind", spec.action_kind},
+       {"observation_size", spec.observation_size},
+       {"action_size", spec.action_size},
+       {"actor", LayersToJson(spec.actor)},
+       {"critic", LayersToJson(spec.critic)},
+       {"initial_log_std", spec.initial_log_std},
+       {"normalize_observations", spec.normalize_observations}};
 }
 
 void from_json(const nlohmann::json& j, PolicySpec& spec) {
@@ -62,16 +66,33 @@ void from_json(const nlohmann::json& j, PolicySpec& spec) {
   spec.actor = LayersFromJson(j.at("actor"));
   spec.critic = LayersFromJson(j.at("critic"));
   spec.initial_log_std = j.value("initial_log_std", 0.0);
+  spec.normalize_observations = j.value("normalize_observations", false);
 }
 
 void SaveAgent(ActorCritic& agent, Checkpoint* checkpoint) {
   checkpoint->header["policy"] = agent.spec();
   for (auto& [name, p] : agent.named_parameters()) checkpoint->tensors[name] = p->value;
+  if (agent.spec().normalize_observations) {
+    const ObservationFilter& f = agent.observation_filter();
+    checkpoint->tensors["obs_filter/mean"] = f.mean().cast<float>();
+    checkpoint->tensors["obs_filter/variance"] = f.variance().cast<float>();
+    checkpoint->header["obs_filter_count"] = f.count();
+  }
 }
 
 Status RestoreAgent(const Checkpoint& checkpoint, ActorCritic* agent) {
   for (auto& [name, p] : agent->named_parameters()) {
     LANDER_RETURN_IF_ERROR(RestoreTensor(checkpoint, name, &p->value));
+  }
+  if (agent->spec().normalize_observations) {
+    // Stored in float: a resumed run continues from statistics rounded to float, which is
+    // far below their own noise.
+    const int n = agent->spec().observation_size;
+    nn::Matrix<float> mean(n, 1), variance(n, 1);
+    LANDER_RETURN_IF_ERROR(RestoreTensor(checkpoint, "obs_filter/mean", &mean));
+    LANDER_RETURN_IF_ERROR(RestoreTensor(checkpoint, "obs_filter/variance", &variance));
+    agent->observation_filter().Set(mean.col(0).cast<double>(), variance.col(0).cast<double>(),
+                                    checkpoint.header.value("obs_filter_count", 1.0));
   }
   return Status::Ok();
 }

@@ -12,6 +12,7 @@
 
 #include "tests/trainer/fake_env.h"
 #include "trainer/article.h"
+#include "trainer/state_io.h"
 
 namespace lander::trainer {
 namespace {
@@ -218,6 +219,66 @@ TEST(FastPpoTest, RestoredAlgorithmContinuesExactly) {
   EXPECT_EQ(ra.update.value_loss, rb.update.value_loss);
   auto pa = a.agent().named_parameters(), pb = b.agent().named_parameters();
   for (size_t i = 0; i < pa.size(); ++i) EXPECT_EQ(pa[i].second->value, pb[i].second->value);
+}
+
+TEST(PolicySpecTest, JsonRoundTripKeepsEveryField) {
+  PolicySpec spec;
+  spec.action_kind = ActionKind::kContinuous;
+  spec.observation_size = 8;
+  spec.action_size = 2;
+  spec.actor = MlpSpec(8, {16}, 2, nn::LayerKind::kPrelu, 0.2);
+  spec.critic = MlpSpec(8, {12, 6}, 1, nn::LayerKind::kRelu);
+  spec.actor[2].prelu_init = 0.1;
+  spec.initial_log_std = -0.7;
+  spec.normalize_observations = true;
+  const nlohmann::json j = spec;
+  const PolicySpec back = j.get<PolicySpec>();
+  EXPECT_EQ(back.action_kind, spec.action_kind);
+  EXPECT_EQ(back.action_size, 2);
+  EXPECT_EQ(back.initial_log_std, -0.7);
+  EXPECT_TRUE(back.normalize_observations);
+  ASSERT_EQ(back.actor.size(), spec.actor.size());
+  EXPECT_EQ(back.actor[1].kind, nn::LayerKind::kDropout);
+  EXPECT_EQ(back.actor[1].probability, 0.2);
+  EXPECT_EQ(back.actor[2].prelu_init, 0.1);
+  ASSERT_EQ(back.critic.size(), spec.critic.size());
+  EXPECT_EQ(back.critic[2].out, 6);
+  EXPECT_EQ(back.critic[1].kind, nn::LayerKind::kRelu);
+}
+
+TEST(FastPpoTest, NormalisersTravelWithTheCheckpoint) {
+  PpoConfig c = SmallConfig();
+  c.normalize_observations = true;
+  c.normalize_rewards = true;
+  FastPpo a(c, false, 4);
+  ScriptedEnv env({.num_envs = 2});
+  VectorStep first;
+  ASSERT_TRUE(env.Reset({}, &first).ok());
+  a.Begin(first);
+  IterationResult r;
+  ASSERT_TRUE(a.Iterate(&env, &r).ok());
+  // The filter has seen the scripted observations: feature 0 is t / 10 for t in 0..4.
+  const ObservationFilter& fa = a.agent().observation_filter();
+  EXPECT_NEAR(fa.mean()(0), 0.2, 0.05);
+  EXPECT_NEAR(fa.mean()(1), 0.5, 1e-3);  // envs 0 and 1
+  // The stored rollout holds what the networks saw: normalised observations.
+  EXPECT_LT(std::abs(a.rollout().observations.row(1).mean()), 0.05);
+
+  Checkpoint checkpoint;
+  a.Save(&checkpoint);
+  const PolicySpec spec = checkpoint.header["policy"].get<PolicySpec>();
+  ASSERT_TRUE(spec.normalize_observations);
+  ActorCritic restored(spec);
+  ASSERT_TRUE(RestoreAgent(checkpoint, &restored).ok());
+  EXPECT_TRUE(restored.observation_filter().mean().isApprox(fa.mean(), 1e-6));
+  EXPECT_TRUE(restored.observation_filter().variance().isApprox(fa.variance(), 1e-6));
+  const std::vector<float> o = ScriptedEnv::ObservationAt(3, 1);
+  const Matrix<float> raw = Eigen::Map<const Matrix<float>>(o.data(), 8, 1);
+  Matrix<float> seen_a, seen_b;
+  a.agent().PrepareObservations(raw, &seen_a);
+  restored.PrepareObservations(raw, &seen_b);
+  EXPECT_TRUE(seen_a.isApprox(seen_b, 1e-5));
+  EXPECT_GT((seen_a - raw).norm(), 0.1);  // it does normalise
 }
 
 TEST(FastPpoTest, RestoreRejectsAMismatchedNetwork) {
