@@ -409,6 +409,38 @@ TEST_F(WireContractTest, SessionPipelinesInOrderWithInBandErrors) {
   EXPECT_TRUE(session.Finish().ok());
 }
 
+// A client that sends far ahead before reading, with 64-env replies (about 450 KB in flight):
+// nothing is lost or reordered.
+TEST_F(WireContractTest, DeepSessionPipelineKeepsEveryReplyInOrder) {
+  SessionClient session(stub_.get(), "eager");
+  v1::MakeRequest make = MakeRequestFor(64, 77);
+  v1::SessionResponse made = session.Call(AsSession(make));
+  ASSERT_TRUE(made.has_make());
+  const uint64_t id = made.make().vector_id();
+  v1::ResetRequest reset;
+  reset.set_vector_id(id);
+  ASSERT_TRUE(session.Call(AsSession(reset)).has_reset());
+  auto local = LocalTwin(make);
+  VectorStep expected;
+  ASSERT_TRUE(local->Reset(ResetArgs{}, &expected).ok());
+  constexpr int kAhead = 150;  // ~3 KB per reply
+  std::mt19937 rng(4);
+  std::vector<std::vector<int32_t>> actions;
+  for (int t = 0; t < kAhead; ++t) {
+    actions.push_back(RandomDiscrete(&rng, 64));
+    ASSERT_TRUE(session.Send(AsSession(DiscreteStep(id, actions.back()))));
+  }
+  for (int t = 0; t < kAhead; ++t) {
+    ASSERT_TRUE(local->StepDiscrete(actions[t], &expected).ok());
+    v1::SessionResponse r;
+    ASSERT_TRUE(session.Receive(&r));
+    ASSERT_TRUE(r.has_step()) << r.DebugString();
+    ExpectSameStep(expected, AutoresetMode::kNextStep, r.step(), "step " + std::to_string(t));
+    ASSERT_FALSE(HasFatalFailure());
+  }
+  EXPECT_TRUE(session.Finish().ok());
+}
+
 struct BadMake {
   const char* what;
   v1::MakeRequest request;
