@@ -5,7 +5,8 @@
 #   docker build -f docker/Dockerfile --target trainer -t lander-trainer .
 #
 # Both final images are the same `runtime` stage (every binary, runtime libraries only, user
-# `lander`) and differ only in entrypoint and health check, so the second costs no extra disk.
+# `lander`) with their own entrypoint and health check; the trainer adds gnuplot for its plots.
+# Shared layers are stored once.
 # Plain Dockerfile syntax only: it builds with the classic builder (docker-compose v1, docker.io
 # 20.10 without BuildKit) as well as with BuildKit.
 
@@ -81,7 +82,13 @@ ENTRYPOINT ["tini", "--", "lander-server"]
 CMD ["--listen", "0.0.0.0:50051", "--metrics", "0.0.0.0:9464"]
 
 # ---- trainer: PPO against a server, Prometheus metrics on 9465 ----------------------------------
+# The only extra: gnuplot, which lander-train runs to draw training.png beside its CSV files.
 FROM runtime AS trainer
+USER root
+RUN apt-get update -qq \
+ && apt-get install -y -qq --no-install-recommends gnuplot-nox \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/log/apt /var/log/dpkg.log
+USER lander
 EXPOSE 9465
 ENTRYPOINT ["tini", "--", "lander-train"]
 CMD ["--help"]

@@ -49,17 +49,20 @@ services:
     depends_on:
       server:
         condition: service_healthy
-    # dns:/// resolves `server` to every replica; round-robin balancing pins each of the
-    # trainer's session streams to one replica, so --sessions spreads the envs across them.
+    # dns:/// resolves `server` to every replica and --round-robin spreads the trainer's session
+    # streams over them (each stream is pinned to one replica for its life), so --streams
+    # spreads the envs across the replicas. When a replica goes away the trainer re-makes its
+    # envs on the others (for up to --retry-timeout seconds).
     command:
       - train
       - --server=dns:///server:50051
-      - --lb=round_robin
+      - --round-robin
+      - --streams=${LANDER_TRAIN_STREAMS:-4}
       - --envs=${LANDER_TRAIN_ENVS:-16}
-      - --sessions=${LANDER_TRAIN_SESSIONS:-4}
-      - --updates=${LANDER_TRAIN_UPDATES:-1000}
+      - --steps=${LANDER_TRAIN_STEPS:-1000000}
+      - --retry-timeout=${LANDER_TRAIN_RETRY_TIMEOUT:-300}
       - --metrics=0.0.0.0:9465
-      - --out=/home/lander/runs/compose
+      - --output=/home/lander/runs/compose
     ports:
       - "${LANDER_BIND:-127.0.0.1}:${LANDER_TRAINER_METRICS_PORT:-9465}:9465"
     volumes:

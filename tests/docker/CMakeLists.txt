@@ -1,0 +1,18 @@
+# Containerised tests: the images of docker/ built from the working tree and the compose stack
+# (3 server replicas, trainer, Prometheus). Needs a Docker engine (started here when root and
+# dockerd is installed) and docker-compose; skipped loudly (exit 77) when no engine can be had.
+# RUN_SERIAL: the image build takes both cores for several minutes.
+option(LANDER_DOCKER_TESTS "Register the containerised tests (label docker)" ON)
+if(NOT LANDER_DOCKER_TESTS)
+  return()
+endif()
+
+add_test(NAME docker.compose_stack
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/compose_stack_test.sh
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/compose_stack)
+set_tests_properties(docker.compose_stack PROPERTIES
+  LABELS docker
+  SKIP_RETURN_CODE 77
+  TIMEOUT 2400
+  RUN_SERIAL ON
+  RESOURCE_LOCK docker)

@@ -1,0 +1,297 @@
+#!/usr/bin/env bash
+# Containerised integration test of the deployment in docker/: builds the images from the working
+# tree, brings up docker/compose.yaml with three server replicas, Prometheus and the trainer, and
+# checks what a user of that stack relies on:
+#   1. every replica turns healthy through the gRPC health service (the image's HEALTHCHECK) and
+#      Prometheus finds all three by DNS service discovery;
+#   2. lander-client, run from another container on the stack's network, plays 2 heuristic
+#      episodes against the server;
+#   3. the trainer's 4 session streams land on more than one replica (round-robin over
+#      dns:///server:50051);
+#   4. a replica holding sessions is stopped mid-run: the trainer re-makes its envs on the others
+#      and carries on (its documented behaviour, trainer/train.h);
+#   5. the bounded run (2^20 env steps, 512 updates) ends by itself with exit 0 and leaves its
+#      checkpoint, CSV files and plot in the runs volume;
+#   6. Prometheus scraped the trainer's rewards, losses and counters and the replicas' step,
+#      episode and session metrics from their targets.
+# Everything is torn down on exit, failure and interruption included; on failure the stack's logs
+# are printed and kept in WORK_DIR.
+#
+# Usage: compose_stack_test.sh SOURCE_DIR WORK_DIR
+# Exit: 0 pass, 1 fail, 77 skip (no Docker engine can be had; set LANDER_DOCKER_TESTS_REQUIRED=1
+# to make that a failure instead).
+# Environment: LANDER_DOCKER_BUILD_JOBS (default 2).
+set -euo pipefail
+
+readonly SKIP_CODE=77
+src="$(cd "${1:?usage: $0 SOURCE_DIR WORK_DIR}" && pwd)"
+work="${2:?usage: $0 SOURCE_DIR WORK_DIR}"
+mkdir -p "$work"
+work="$(cd "$work" && pwd)"
+readonly project="landerctest$$"
+readonly tag="ctest"
+readonly t0=$SECONDS
+
+log() { printf '[docker-test %4ds] %s\n' "$((SECONDS - t0))" "$*"; }
+die() { log "FAIL: $*"; exit 1; }
+skip() {
+  if [[ "${LANDER_DOCKER_TESTS_REQUIRED:-0}" == 1 ]]; then die "no Docker engine: $*"; fi
+  printf '\n%s\n%s\n%s\n\n' "************************************************************" \
+    "SKIP: containerised tests not run: $*" \
+    "************************************************************"
+  exit "$SKIP_CODE"
+}
+
+# ---- a Docker engine -----------------------------------------------------------------------
+started_dockerd_pid=""
+stop_dockerd() {
+  [[ -n "$started_dockerd_pid" ]] || return 0
+  log "stopping the dockerd this test started (pid $started_dockerd_pid)"
+  kill "$started_dockerd_pid" 2>/dev/null || true
+  for _ in $(seq 30); do kill -0 "$started_dockerd_pid" 2>/dev/null || break; sleep 1; done
+  started_dockerd_pid=""
+}
+
+ensure_engine() {
+  command -v docker >/dev/null || skip "the docker client is not installed"
+  command -v docker-compose >/dev/null || skip "docker-compose is not installed"
+  if docker info >/dev/null 2>&1; then return 0; fi
+  [[ $(id -u) -eq 0 ]] || skip "no Docker engine running and not root, so cannot start dockerd"
+  command -v dockerd >/dev/null || skip "no Docker engine running and dockerd is not installed"
+  log "starting dockerd (log: $work/dockerd.log)"
+  dockerd >"$work/dockerd.log" 2>&1 &
+  started_dockerd_pid=$!
+  for _ in $(seq 60); do
+    if docker info >/dev/null 2>&1; then return 0; fi
+    kill -0 "$started_dockerd_pid" 2>/dev/null || break
+    sleep 1
+  done
+  tail -n 20 "$work/dockerd.log" || true
+  stop_dockerd
+  skip "dockerd did not come up within 60 s (see $work/dockerd.log)"
+}
+
+# ---- the stack -----------------------------------------------------------------------------
+# Published ports are ephemeral (0) so that the test never collides with a stack a user runs.
+export LANDER_IMAGE_PREFIX=lander LANDER_TAG="$tag" LANDER_BIND=127.0.0.1
+export LANDER_SERVER_PORTS=0 LANDER_SERVER_METRICS_PORTS=0 LANDER_TRAINER_METRICS_PORT=0
+export LANDER_PROMETHEUS_PORT=0
+compose_cmd=(docker-compose --ansi never -f "$src/docker/compose.yaml" -p "$project")
+compose() { "${compose_cmd[@]}" "$@"; }
+
+failed=1
+cleanup() {
+  local rc=$?
+  trap - EXIT INT TERM
+  set +e
+  if ((failed)) && [[ -n "${stack_up:-}" ]]; then
+    compose ps >"$work/compose-ps.txt" 2>&1
+    compose logs --no-color --timestamps >"$work/compose-logs.txt" 2>&1
+    log "stack state:"; cat "$work/compose-ps.txt"
+    log "last 150 lines of the stack's logs (all of them: $work/compose-logs.txt):"
+    tail -n 150 "$work/compose-logs.txt"
+  fi
+  if [[ -n "${stack_up:-}" ]]; then
+    log "tearing down $project"
+    timeout 120 "${compose_cmd[@]}" down --volumes --remove-orphans --timeout 5 >"$work/compose-down.txt" 2>&1 ||
+      log "docker-compose down failed (see $work/compose-down.txt)"
+  fi
+  stop_dockerd
+  log "done in $((SECONDS - t0)) s: $( ((failed)) && echo FAILED || echo passed)"
+  exit "$rc"
+}
+trap cleanup EXIT
+trap 'log "interrupted"; exit 1' INT TERM
+
+# wait_until SECONDS WHAT COMMAND...: polls COMMAND every 2 s.
+wait_until() {
+  local limit=$1 what=$2; shift 2
+  local deadline=$((SECONDS + limit))
+  until "$@"; do
+    ((SECONDS < deadline)) || die "timed out after ${limit}s waiting for $what"
+    sleep 2
+  done
+}
+
+# prom_value QUERY: the value of an instant query that yields one sample, or "" when none.
+prom_value() {
+  curl -sS --max-time 5 --data-urlencode "query=$1" "$prom_url/api/v1/query" |
+    python3 -c 'import json,sys
+r = json.load(sys.stdin)
+if r.get("status") != "success": sys.exit("prometheus: " + r.get("error", "?"))
+res = r["data"]["result"]
+print(res[0]["value"][1] if res else "")'
+}
+# prom_at_least QUERY MIN: the query has a sample >= MIN.
+prom_at_least() {
+  local v; v="$(prom_value "$1")" || return 1
+  [[ -n "$v" ]] && python3 -c "import sys; sys.exit(0 if float('$v') >= float('$2') else 1)"
+}
+
+containers_of() { compose ps -q "$1"; }
+healthy_count() {
+  local n=0 c
+  for c in $(containers_of server); do
+    [[ "$(docker inspect -f '{{.State.Health.Status}}' "$c" 2>/dev/null)" == healthy ]] && n=$((n + 1))
+  done
+  echo "$n"
+}
+all_servers_healthy() { [[ "$(healthy_count)" -eq "$1" ]]; }
+container_exited() { [[ "$(docker inspect -f '{{.State.Status}}' "$1")" == exited ]]; }
+
+ensure_engine
+# One run at a time on an engine: the runs share the image tags.
+exec 9>/tmp/lander-docker-test.lock
+flock -w 1800 9 || die "another containerised test run held the lock for 30 minutes"
+
+log "base image"
+timeout 600 "$src/scripts/docker-base-image.sh" || die "could not provide debian:bookworm-slim"
+
+# ---- images from the working tree ----------------------------------------------------------
+build() {  # build NAME ARGS...: logs to $work/build-NAME.log, prints its tail on failure
+  local name=$1; shift
+  local start=$SECONDS
+  if ! timeout 1500 docker build "$@" >"$work/build-$name.log" 2>&1; then
+    tail -n 60 "$work/build-$name.log"
+    die "docker build of $name failed (full log: $work/build-$name.log)"
+  fi
+  log "built $name in $((SECONDS - start)) s"
+}
+# Both images come from one snapshot of the tree, so that edits made while the first one builds
+# cannot make the second rebuild the C++ stage (or mix two versions of the sources).
+ctx="$work/context"
+rm -rf "$ctx" && mkdir -p "$ctx"
+tar -C "$src" --exclude=.git --exclude='./build*' --exclude=./docs --exclude=./tests \
+  --exclude=./reference --exclude=./out --exclude=./runs --exclude=__pycache__ -c . |
+  tar -C "$ctx" -x
+jobs_arg=(--build-arg "BUILD_JOBS=${LANDER_DOCKER_BUILD_JOBS:-2}")
+build server -f "$ctx/docker/Dockerfile" --target server "${jobs_arg[@]}" -t "lander-server:$tag" "$ctx"
+build trainer -f "$ctx/docker/Dockerfile" --target trainer "${jobs_arg[@]}" -t "lander-trainer:$tag" "$ctx"
+build prometheus -f "$ctx/docker/prometheus/Dockerfile" -t "lander-prometheus:$tag" "$ctx/docker"
+rm -rf "$ctx"
+for i in server trainer prometheus; do
+  log "image lander-$i:$tag $(docker image inspect -f '{{.Size}}' "lander-$i:$tag" | awk '{printf "%.0f MB", $1 / 1e6}')"
+done
+compose config -q || die "docker/compose.yaml does not validate"
+
+# ---- 1. three healthy replicas and Prometheus ----------------------------------------------
+stack_up=1
+log "starting 3 server replicas and Prometheus ($project)"
+timeout 120 "${compose_cmd[@]}" up -d --no-build --scale server=3 server prometheus ||
+  die "docker-compose up failed"
+wait_until 90 "3 healthy server replicas (HEALTHCHECK: lander-client health)" all_servers_healthy 3
+prom_url="http://$(compose port prometheus 9090)"
+wait_until 60 "Prometheus ready at $prom_url" curl -sf --max-time 3 "$prom_url/-/ready" -o /dev/null
+wait_until 60 "Prometheus to find the 3 replicas by DNS and scrape them" \
+  prom_at_least 'count(up{job="lander-server"} == 1)' 3
+log "3 replicas healthy and scraped"
+
+# ---- 2. a client in another container ------------------------------------------------------
+log "lander-client play from a separate container on the stack's network"
+network="$(docker inspect -f '{{range $k, $v := .NetworkSettings.Networks}}{{$k}}{{end}}' \
+  "$(containers_of server | head -n1)")"
+play_out="$(timeout 120 docker run --rm --network "$network" --entrypoint lander-client \
+  "lander-server:$tag" --server server:50051 play --policy heuristic --episodes 2 --seed 0 2>&1)" ||
+  die "lander-client play failed: $play_out"
+echo "$play_out"
+[[ "$(grep -c '^Test Episode' <<<"$play_out")" -eq 2 ]] || die "expected 2 episode lines from play"
+
+# ---- a bounded training run over 4 session streams ---------------------------------------
+# 2^20 env steps = 512 PPO updates of 16 envs x 128 steps: long enough (about a minute on 2
+# cores) for Prometheus to scrape it several times and to lose a replica in the middle.
+readonly train_steps=${LANDER_DOCKER_TEST_TRAIN_STEPS:-1048576}
+readonly streams=4
+log "trainer: $train_steps env steps over $streams session streams to dns:///server:50051"
+LANDER_TRAIN_STEPS=$train_steps LANDER_TRAIN_STREAMS=$streams LANDER_TRAIN_RETRY_TIMEOUT=60 \
+  timeout 120 "${compose_cmd[@]}" up -d --no-build --no-deps trainer || die "trainer did not start"
+trainer="$(containers_of trainer)"
+trainer_metrics="http://$(compose port trainer 9465)"
+# metric_of URL NAME: the value of an unlabelled sample on a /metrics page ("" if absent).
+metric_of() {
+  curl -sf --max-time 3 "$1/metrics" | awk -v m="$2" '$1 == m {printf "%d\n", $2}'
+}
+trainer_metric_at_least() {
+  local v; v="$(metric_of "$trainer_metrics" "$1")"; [[ -n "$v" && "$v" -ge "$2" ]]
+}
+trainer_alive() {
+  container_exited "$trainer" && die "trainer exited early: $(docker logs --tail 5 "$trainer" 2>&1)"
+  return 0
+}
+wait_until 120 "the trainer's first 3 updates" \
+  eval 'trainer_alive && trainer_metric_at_least lander_trainer_updates_total 3'
+wait_until 60 "Prometheus to scrape the trainer (DNS discovery of \`trainer\`)" \
+  prom_at_least 'max(lander_trainer_updates_total{job="lander-trainer"})' 1
+
+# ---- 3. the sessions are spread over the replicas -------------------------------------------
+replica_metrics() { echo "http://$(docker port "$1" 9464 | head -n1)"; }
+sessions_of() { metric_of "$(replica_metrics "$1")" lander_sessions_live; }
+spread() {
+  local c s line="" busy=0 total=0
+  for c in $(containers_of server); do
+    s="$(sessions_of "$c")"; s=${s:-0}
+    line+=" $(docker inspect -f '{{.Name}}' "$c" | sed 's|^/||')=$s"
+    total=$((total + s)); ((s > 0)) && busy=$((busy + 1))
+  done
+  echo "$busy $total$line"
+}
+read -r busy total placement <<<"$(spread)"
+log "sessions per replica:$placement"
+((total == streams)) || die "expected $streams live sessions over the replicas, found $total"
+((busy >= 2)) || die "all $streams session streams landed on one replica ($placement);" \
+  "round-robin over dns:///server:50051 should spread them"
+log "ok: $streams sessions on $busy replicas"
+
+# ---- 4. a replica lost in the middle of the run ---------------------------------------------
+# trainer/ documents the behaviour: an UNAVAILABLE session drops the iteration, re-makes the
+# envs with backoff (for up to --retry-timeout) and carries on; round-robin then places the new
+# sessions on the replicas that are left.
+victim=""
+for c in $(containers_of server); do
+  if [[ "$(sessions_of "$c")" -gt 0 ]]; then victim=$c; break; fi
+done
+before="$(metric_of "$trainer_metrics" lander_trainer_updates_total)"
+log "stopping replica $(docker inspect -f '{{.Name}}' "$victim") (it holds sessions) at update $before"
+docker stop -t 5 "$victim" >/dev/null
+wait_until 120 "the trainer to notice the lost replica (lander_trainer_env_failures_total)" \
+  eval 'trainer_alive && trainer_metric_at_least lander_trainer_env_failures_total 1'
+wait_until 120 "the trainer to carry on (3 more updates) on the remaining replicas" \
+  eval "trainer_alive && trainer_metric_at_least lander_trainer_updates_total $((before + 3))"
+read -r busy total placement <<<"$(spread 2>/dev/null)"
+log "ok: trainer recovered, update $before -> $(metric_of "$trainer_metrics" lander_trainer_updates_total);" \
+  "sessions now:$placement"
+((total == streams)) || die "after the failover expected $streams live sessions, found $total"
+
+# ---- 5. the bounded run ends by itself ----------------------------------------------
+wait_until 600 "the trainer to spend its budget of $train_steps steps and exit" container_exited "$trainer"
+trainer_rc="$(docker inspect -f '{{.State.ExitCode}}' "$trainer")"
+docker logs --tail 3 "$trainer" 2>&1
+[[ "$trainer_rc" -eq 0 ]] || die "trainer exited with $trainer_rc"
+out="$(docker run --rm -v "${project}_runs:/runs:ro" --entrypoint bash "lander-trainer:$tag" -c \
+  'cd /runs/compose && stat -c "%n %s" checkpoint.bin episodes.csv updates.csv training.png')" ||
+  die "the trainer's run folder lacks files: $out"
+log "ok: run folder in the runs volume: $(tr '\n' ' ' <<<"$out")"
+
+# ---- 6. what Prometheus scraped (range queries: the trainer has exited by now) --------------
+expect() {  # expect QUERY MIN WHAT
+  local v; v="$(prom_value "$1")"
+  [[ -n "$v" ]] || die "Prometheus has no sample for $3: $1"
+  python3 -c "import sys; sys.exit(0 if float('$v') >= float('$2') else 1)" ||
+    die "$3: $1 = $v, expected >= $2"
+  log "ok: $3 ($1 = $v)"
+}
+t='{job="lander-trainer"}'
+s='{job="lander-server"}'
+expect "max(max_over_time(lander_trainer_updates_total$t[1h]))" 10 "trainer updates"
+expect "max(max_over_time(lander_trainer_episodes_total$t[1h]))" 10 "trainer episodes"
+# Gauges start at 0: a non-zero value proves a real observation was exported.
+for m in episode_return episode_return_mean100 policy_loss entropy; do
+  expect "max(max_over_time(abs(lander_trainer_$m$t)[1h:5s]))" 1e-9 "trainer $m"
+done
+expect "max(max_over_time(lander_trainer_value_loss$t[1h]))" 1e-9 "trainer value_loss"
+expect "max(max_over_time(lander_trainer_env_failures_total$t[1h]))" 1 "trainer env failures"
+expect "sum(max_over_time(lander_env_steps_total$s[1h]))" "$((train_steps / 2))" "server env steps"
+expect "sum(max_over_time(lander_episodes_total$s[1h]))" 100 "server episodes"
+expect "count(max_over_time(lander_env_steps_total$s[1h]) > 0)" 2 "replicas that stepped envs"
+expect "count(max_over_time(lander_sessions_live$s[1h]) > 0)" 2 "replicas that held sessions"
+
+failed=0
