@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "server/render/recording.h"
 #include "trainer/checkpoint.h"
 #include "trainer/policy.h"
 #include "trainer/state_io.h"
@@ -37,6 +38,12 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
   ResetArgs reset;
   reset.seed = options.seed;
   LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
+  std::unique_ptr<render::ReplayRecorder> recorder;
+  if (!options.record.empty()) {
+    LANDER_RETURN_IF_ERROR(render::ReplayRecorder::Open(
+        options.record, settings.env, env->spec().autoreset, render::RecordingPolicy{}, &recorder));
+    LANDER_RETURN_IF_ERROR(recorder->OnReset(options.seed, step.observations));
+  }
 
   nn::Rng rng(options.seed);
   ActionBatch act;
@@ -49,6 +56,11 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
       agent.Act(obs, nn::Mode::kEval, options.deterministic, /*with_value=*/false, &rng, &act);
       LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.clipped, &step)
                                                 : env->StepDiscrete(act.discrete, &step));
+      if (recorder != nullptr) {
+        LANDER_RETURN_IF_ERROR(agent.continuous()
+                                   ? recorder->OnStepContinuous(act.clipped, step)
+                                   : recorder->OnStepDiscrete(act.discrete[0], step));
+      }
       total += step.rewards[0];
       // SAME_STEP autoreset: the next episode's first observation is already in `step`.
       if (step.terminated[0] || step.truncated[0]) break;
@@ -57,6 +69,11 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
     char buf[96];
     std::snprintf(buf, sizeof(buf), "Test Episode %d, Total Reward: %.2f", episode, total);
     out << buf << std::endl;
+  }
+  if (recorder != nullptr) {
+    LANDER_RETURN_IF_ERROR(recorder->Close());
+    out << "Recorded " << recorder->episodes_recorded() << " episode(s), " << recorder->frames()
+        << " frames, to " << options.record << std::endl;
   }
   const auto& r = result->returns;
   double sum = 0;

@@ -26,6 +26,9 @@ struct EvalOptions {
   // The env's first reset uses this seed and later episodes carry on its stream; the
   // default keeps clear of the seeds training runs start from. Also seeds action sampling.
   uint64_t seed = 10000;
+  // Non-empty: an animated GIF of the first episodes goes there (render::ReplayRecorder: an
+  // in-process replay of the env's seed and actions, checked against every observation).
+  std::string record;
   std::ostream* out = nullptr;  // null = std::cout
 };
 

@@ -83,6 +83,20 @@ std::string HiddenToString(const std::vector<int>& hidden) {
 
 int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::string& metrics_address,
              CLI::App* cmd) {
+  if (cmd->count("--resume") > 0) {
+    if (options.resume_from.empty()) {
+      if (options.output_dir.empty()) {
+        spdlog::error("--resume without a file needs --output (the folder of checkpoint.bin)");
+        return 2;
+      }
+      options.resume_from =
+          (std::filesystem::path(options.output_dir) / kCheckpointFileName).string();
+    } else if (options.output_dir.empty()) {
+      // Carry on writing next to the checkpoint.
+      const std::filesystem::path parent = std::filesystem::path(options.resume_from).parent_path();
+      options.output_dir = parent.empty() ? "." : parent.string();
+    }
+  }
   // With --resume the checkpoint decides the preset, its settings and the env; flags that
   // contradict it are an error rather than silently ignored.
   if (!options.resume_from.empty()) {
@@ -219,7 +233,9 @@ int main(int argc, char** argv) {
                    "Prometheus endpoint host:port (port 0 picks one; 'off' disables)")
       ->capture_default_str();
   train->add_option("--resume", options.resume_from,
-                    "continue from this checkpoint (settings come from it)");
+                    "continue from this checkpoint (settings come from it); without a value, "
+                    "from <output>/checkpoint.bin")
+      ->expected(0, 1);
   train
       ->add_option("--checkpoint-every", options.checkpoint_every,
                    "updates between checkpoints (0 = only at the end)")
@@ -286,6 +302,9 @@ int main(int argc, char** argv) {
   eval->add_flag("--deterministic", eval_options.deterministic,
                  "take the most likely action instead of sampling");
   eval->add_option("--seed", eval_options.seed, "env and sampling seed")->capture_default_str();
+  eval->add_option("--record", eval_options.record,
+                   "write an animated GIF of the first 3 episodes to this file (every second "
+                   "frame, real time)");
 
   CLI11_PARSE(app, argc, argv);
 

@@ -17,11 +17,13 @@ target_link_libraries(render_rpc_tests PRIVATE lander_render lander_test_support
                                                gRPC::grpc++ GTest::gtest_main)
 gtest_discover_tests(render_rpc_tests PROPERTIES LABELS integration TIMEOUT 120)
 
-# lander-client play --record (and RemoteVectorEnv::Render) against a real lander-server.
+# lander-client play --record, lander-train eval --record and RemoteVectorEnv::Render against a
+# real lander-server.
 add_executable(render_record_tests record_cli_test.cc)
 target_link_libraries(render_record_tests PRIVATE lander_render lander_client lander_test_support
                                                   GTest::gtest_main)
 target_compile_definitions(render_record_tests
-  PRIVATE LANDER_CLIENT_BINARY="$<TARGET_FILE:lander-client>")
-add_dependencies(render_record_tests lander-client lander-server)
+  PRIVATE LANDER_CLIENT_BINARY="$<TARGET_FILE:lander-client>"
+          LANDER_TRAIN_BINARY="$<TARGET_FILE:lander-train>")
+add_dependencies(render_record_tests lander-client lander-server lander-train)
 gtest_discover_tests(render_record_tests PROPERTIES LABELS integration TIMEOUT 120)

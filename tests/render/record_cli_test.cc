@@ -3,7 +3,8 @@
 // `lander-client play --record` against a real lander-server: the GIF it writes from the
 // server's frames is the one ReplayRecorder makes from an in-process replay of the same seeds
 // and actions, frame for frame, and a browser-style playback of it has the expected shape.
-// Also RemoteVectorEnv::Render, the client library call the CLI uses.
+// `lander-train eval --record` records the same frames against a server as in-process. Also
+// RemoteVectorEnv::Render, the client library call play uses.
 
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -103,6 +104,48 @@ TEST_F(RecordCliTest, PlayRecordsWhatTheServerDraws) {
   }
   // A few hundred KB for two episodes: the terrain is stored once, then only what moves.
   EXPECT_LT(std::filesystem::file_size(remote), 1'000'000u);
+  std::filesystem::remove(remote);
+  std::filesystem::remove(local);
+}
+
+TEST_F(RecordCliTest, EvalRecordsTheSameEpisodesRemoteAndInProcess) {
+  // A barely trained checkpoint is enough: the recording must follow whatever it does.
+  const std::string run = TempPath("run");
+  std::string output;
+  ASSERT_EQ(RunCommand(std::string(LANDER_TRAIN_BINARY) + " train --local --local-threads 1 " +
+                           "--steps 4096 --metrics off --no-plot --output " + run,
+                       &output),
+            0)
+      << output;
+  const std::string checkpoint = run + "/checkpoint.bin";
+  const std::string remote = TempPath("eval_remote.gif");
+  const std::string local = TempPath("eval_local.gif");
+  output.clear();
+  ASSERT_EQ(
+      RunCommand(std::string(LANDER_TRAIN_BINARY) + " eval --server " + server_->grpc_address() +
+                     " --checkpoint " + checkpoint + " --episodes 4 --seed 5 --record " + remote,
+                 &output),
+      0)
+      << output;
+  EXPECT_NE(output.find("Recorded 3 episode(s)"), std::string::npos) << output;
+  output.clear();
+  ASSERT_EQ(RunCommand(std::string(LANDER_TRAIN_BINARY) + " eval --local --checkpoint " +
+                           checkpoint + " --episodes 2 --seed 5 --record " + local,
+                       &output),
+            0)
+      << output;
+  EXPECT_NE(output.find("Recorded 2 episode(s)"), std::string::npos) << output;
+
+  std::vector<render::RgbFrame> from_remote, from_local;
+  ASSERT_TRUE(render::ReadGif(remote, &from_remote).ok());
+  ASSERT_TRUE(render::ReadGif(local, &from_local).ok());
+  // The remote run recorded one episode more; the first two are the same frames.
+  ASSERT_GT(from_remote.size(), from_local.size());
+  ASSERT_GT(from_local.size(), 20u);
+  for (size_t i = 0; i < from_local.size(); ++i) {
+    ASSERT_EQ(from_remote[i].pixels, from_local[i].pixels) << "frame " << i;
+  }
+  std::filesystem::remove_all(run);
   std::filesystem::remove(remote);
   std::filesystem::remove(local);
 }
