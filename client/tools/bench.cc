@@ -275,69 +275,48 @@ struct ThroughputRow {
   double local = 0.0;
 };
 
-}  // namespace
+struct Latencies {
+  Percentiles session, unary, in_process, session_spec, unary_spec;
+};
 
-Status RunBench(const BenchOptions& options, std::ostream& out) {
-  const int workers = options.workers > 0
-                          ? options.workers
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const bool with_pipeline = options.pipeline > 1;
-
-  std::shared_ptr<grpc::Channel> channel = CreateLanderChannel(options.channel);
-  LanderClient client(channel, std::chrono::seconds(5));
-  v1::Spec server_spec;
-  LANDER_RETURN_IF_ERROR(client.GetSpec(&server_spec));
-  out << "lander-client bench: server " << options.channel.target << " (lander-server "
-      << server_spec.server_version() << "), " << std::thread::hardware_concurrency()
-      << " cores, in-process physics threads " << workers << " (run the server with --workers "
-      << workers << "), " << options.seconds << " s per cell, "
-      << (options.continuous ? "continuous" : "discrete") << " random actions\n\n";
-
-  // (a) Single-env round trips.
-  Percentiles session_rt, unary_rt, local_rt;
+// (a) Single-env step round trips, and GetSpec as the wire alone (no env, no physics thread).
+Status MeasureLatencies(const BenchOptions& options, const std::shared_ptr<grpc::Channel>& channel,
+                        LanderClient* client, Latencies* out) {
+  ResetArgs reset;
+  reset.seed = 1;
+  VectorStep step;
   {
-    VectorStep step;
     ActionSource actions(1, 1, options.continuous);
     std::unique_ptr<RemoteVectorEnv> env;
     LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel, BenchSpec(options, 1), &env));
-    ResetArgs reset;
-    reset.seed = 1;
     LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
     LANDER_RETURN_IF_ERROR(TimeCalls(
-        options, [&] { return StepOnce(env.get(), &actions, &step); }, &session_rt));
+        options, [&] { return StepOnce(env.get(), &actions, &step); }, &out->session));
     LANDER_RETURN_IF_ERROR(env->Close());
   }
   {
-    VectorStep step;
     ActionSource actions(1, 1, options.continuous);
     VectorHandle vector;
-    LANDER_RETURN_IF_ERROR(client.Make(BenchSpec(options, 1), &vector));
-    ResetArgs reset;
-    reset.seed = 1;
-    LANDER_RETURN_IF_ERROR(client.Reset(vector, reset, &step));
+    LANDER_RETURN_IF_ERROR(client->Make(BenchSpec(options, 1), &vector));
+    LANDER_RETURN_IF_ERROR(client->Reset(vector, reset, &step));
     LANDER_RETURN_IF_ERROR(TimeCalls(
         options,
         [&] {
           actions.Next();
-          return actions.continuous() ? client.StepContinuous(vector, actions.floats(), &step)
-                                      : client.StepDiscrete(vector, actions.discrete(), &step);
+          return actions.continuous() ? client->StepContinuous(vector, actions.floats(), &step)
+                                      : client->StepDiscrete(vector, actions.discrete(), &step);
         },
-        &unary_rt));
-    LANDER_RETURN_IF_ERROR(client.Close(vector));
+        &out->unary));
+    LANDER_RETURN_IF_ERROR(client->Close(vector));
   }
   {
-    VectorStep step;
     ActionSource actions(1, 1, options.continuous);
     std::unique_ptr<LocalVectorEnv> env;
     LANDER_RETURN_IF_ERROR(LocalVectorEnv::Create(BenchSpec(options, 1), nullptr, &env));
-    ResetArgs reset;
-    reset.seed = 1;
     LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
     LANDER_RETURN_IF_ERROR(TimeCalls(
-        options, [&] { return StepOnce(env.get(), &actions, &step); }, &local_rt));
+        options, [&] { return StepOnce(env.get(), &actions, &step); }, &out->in_process));
   }
-  // The wire alone: GetSpec touches no env and no physics thread.
-  Percentiles session_spec_rt, unary_spec_rt;
   {
     std::unique_ptr<Session> session = Session::Open(channel);
     v1::SessionRequest request;
@@ -349,91 +328,100 @@ Status RunBench(const BenchOptions& options, std::ostream& out) {
           LANDER_RETURN_IF_ERROR(session->Send(request));
           return session->Receive(&response);
         },
-        &session_spec_rt));
+        &out->session_spec));
     LANDER_RETURN_IF_ERROR(session->Finish());
     v1::Spec spec;
     LANDER_RETURN_IF_ERROR(TimeCalls(
-        options, [&] { return client.GetSpec(&spec); }, &unary_spec_rt));
+        options, [&] { return client->GetSpec(&spec); }, &out->unary_spec));
   }
+  return Status::Ok();
+}
+
+void PrintLatencies(const Latencies& latencies, std::ostream& out) {
   out << "(a) single-env step, round trip in microseconds\n";
   out << "    path                          calls     p50      p90      p99     mean\n";
-  auto latency_line = [&](const char* name, const Percentiles& p) {
-    char line[160];
-    std::snprintf(line, sizeof(line), "    %-26s %8zu %7.1f  %7.1f  %7.1f  %7.1f\n", name, p.n,
+  auto line = [&](const char* name, const Percentiles& p) {
+    char text[160];
+    std::snprintf(text, sizeof(text), "    %-26s %8zu %7.1f  %7.1f  %7.1f  %7.1f\n", name, p.n,
                   p.p50, p.p90, p.p99, p.mean);
-    out << line;
+    out << text;
   };
-  latency_line("session stream", session_rt);
-  latency_line("unary Step", unary_rt);
-  latency_line("in-process (physics only)", local_rt);
-  latency_line("session GetSpec (no env)", session_spec_rt);
-  latency_line("unary GetSpec (no env)", unary_spec_rt);
+  line("session stream", latencies.session);
+  line("unary Step", latencies.unary);
+  line("in-process (physics only)", latencies.in_process);
+  line("session GetSpec (no env)", latencies.session_spec);
+  line("unary GetSpec (no env)", latencies.unary_spec);
   out << "\n";
+}
 
-  // (b) and (c) Throughput, remote and in-process.
-  WorkerPool pool(workers);
-  std::vector<ThroughputRow> rows;
+// (b) and (c): one cell of the throughput table. Remote sessions (each on its own connection,
+// as separate actors have) and in-process callers sharing `pool` step the same workload; the
+// columns take turns in short phases so that load from elsewhere on the machine hits them alike.
+Status MeasureCell(const BenchOptions& options, int sessions, int batch, WorkerPool* pool,
+                   ThroughputRow* row) {
+  row->sessions = sessions;
+  row->batch = batch;
+  const VectorEnvSpec spec = BenchSpec(options, batch);
+  std::vector<std::unique_ptr<Runner>> remote, local;
+  for (int i = 0; i < sessions; ++i) {
+    ChannelConfig config = options.channel;
+    config.connection_index = i + 1;
+    remote.push_back(
+        std::make_unique<RemoteRunner>(CreateLanderChannel(config), spec, 1000 * (i + 1)));
+    local.push_back(std::make_unique<LocalRunner>(spec, pool, 1000 * (i + 1)));
+  }
+  LANDER_RETURN_IF_ERROR(StartRunners(options, remote));
+  LANDER_RETURN_IF_ERROR(StartRunners(options, local));
+  const bool with_pipeline = options.pipeline > 1;
+  const double phase_seconds = options.seconds / options.rounds;
+  double pipelined = 0.0;
+  for (int round = 0; round < options.rounds; ++round) {
+    double rate = 0.0;
+    LANDER_RETURN_IF_ERROR(MeasurePhase(remote, batch, 1, phase_seconds, &rate));
+    row->remote += rate / options.rounds;
+    if (with_pipeline) {
+      LANDER_RETURN_IF_ERROR(MeasurePhase(remote, batch, options.pipeline, phase_seconds, &rate));
+      pipelined += rate / options.rounds;
+    }
+    LANDER_RETURN_IF_ERROR(MeasurePhase(local, batch, 1, phase_seconds, &rate));
+    row->local += rate / options.rounds;
+  }
+  if (with_pipeline) row->pipelined = pipelined;
+  return Status::Ok();
+}
+
+void PrintThroughputHeader(const BenchOptions& options, std::ostream& out) {
   out << "(b, c) env steps per second, random actions, autoreset NEXT_STEP\n";
   out << "    sessions  batch       remote";
-  if (with_pipeline) out << "  remote pipelined x" << options.pipeline;
+  if (options.pipeline > 1) out << "  remote pipelined x" << options.pipeline;
   out << "   in-process   remote/in-process";
-  if (with_pipeline) out << "  pipelined/in-process";
+  if (options.pipeline > 1) out << "  pipelined/in-process";
   out << "\n";
-  for (int sessions : options.sessions) {
-    for (int batch : options.batches) {
-      ThroughputRow row;
-      row.sessions = sessions;
-      row.batch = batch;
-      const VectorEnvSpec spec = BenchSpec(options, batch);
-      std::vector<std::unique_ptr<Runner>> remote, local;
-      for (int i = 0; i < sessions; ++i) {
-        ChannelConfig config = options.channel;
-        config.connection_index = i + 1;  // a connection per session, as separate actors have
-        remote.push_back(
-            std::make_unique<RemoteRunner>(CreateLanderChannel(config), spec, 1000 * (i + 1)));
-        local.push_back(std::make_unique<LocalRunner>(spec, &pool, 1000 * (i + 1)));
-      }
-      LANDER_RETURN_IF_ERROR(StartRunners(options, remote));
-      LANDER_RETURN_IF_ERROR(StartRunners(options, local));
-      // Short phases in turn, so that load from elsewhere on the machine hits all columns alike.
-      const double phase_seconds = options.seconds / options.rounds;
-      double pipelined_sum = 0.0;
-      for (int round = 0; round < options.rounds; ++round) {
-        double rate = 0.0;
-        LANDER_RETURN_IF_ERROR(MeasurePhase(remote, batch, 1, phase_seconds, &rate));
-        row.remote += rate / options.rounds;
-        if (with_pipeline) {
-          LANDER_RETURN_IF_ERROR(
-              MeasurePhase(remote, batch, options.pipeline, phase_seconds, &rate));
-          pipelined_sum += rate / options.rounds;
-        }
-        LANDER_RETURN_IF_ERROR(MeasurePhase(local, batch, 1, phase_seconds, &rate));
-        row.local += rate / options.rounds;
-      }
-      if (with_pipeline) row.pipelined = pipelined_sum;
-      remote.clear();  // closes the sessions before the next cell
-      char line[200];
-      int len =
-          std::snprintf(line, sizeof(line), "    %8d  %5d  %11.0f", sessions, batch, row.remote);
-      if (with_pipeline) {
-        len += std::snprintf(line + len, sizeof(line) - len, "  %20.0f", *row.pipelined);
-      }
-      len += std::snprintf(line + len, sizeof(line) - len, "  %11.0f  %18.2f", row.local,
-                           row.remote / row.local);
-      if (with_pipeline) {
-        std::snprintf(line + len, sizeof(line) - len, "  %20.2f", *row.pipelined / row.local);
-      }
-      out << line << "\n" << std::flush;
-      rows.push_back(row);
-    }
-  }
+}
 
-  // The targets, checked against the figures just measured.
+void PrintThroughputRow(const ThroughputRow& row, std::ostream& out) {
+  char line[200];
+  int len = std::snprintf(line, sizeof(line), "    %8d  %5d  %11.0f", row.sessions, row.batch,
+                          row.remote);
+  if (row.pipelined.has_value()) {
+    len += std::snprintf(line + len, sizeof(line) - len, "  %20.0f", *row.pipelined);
+  }
+  len += std::snprintf(line + len, sizeof(line) - len, "  %11.0f  %18.2f", row.local,
+                       row.remote / row.local);
+  if (row.pipelined.has_value()) {
+    std::snprintf(line + len, sizeof(line) - len, "  %20.2f", *row.pipelined / row.local);
+  }
+  out << line << "\n" << std::flush;
+}
+
+// The targets, checked against the figures just measured.
+void PrintTargets(const Latencies& latencies, const std::vector<ThroughputRow>& rows,
+                  std::ostream& out) {
   out << "\ntargets (2-core machine):\n";
-  out << "    session round trip p50 <= 60 us: " << Fmt("%.1f", session_rt.p50)
-      << (session_rt.p50 <= 60.0 ? "  met" : "  MISSED") << "\n";
-  out << "    unary round trip p50 <= 120 us:  " << Fmt("%.1f", unary_rt.p50)
-      << (unary_rt.p50 <= 120.0 ? "  met" : "  MISSED") << "\n";
+  out << "    session round trip p50 <= 60 us: " << Fmt("%.1f", latencies.session.p50)
+      << (latencies.session.p50 <= 60.0 ? "  met" : "  MISSED") << "\n";
+  out << "    unary round trip p50 <= 120 us:  " << Fmt("%.1f", latencies.unary.p50)
+      << (latencies.unary.p50 <= 120.0 ? "  met" : "  MISSED") << "\n";
   for (const ThroughputRow& row : rows) {
     if (row.batch != 64) continue;
     const double ratio = row.remote / row.local;
@@ -445,40 +433,83 @@ Status RunBench(const BenchOptions& options, std::ostream& out) {
     }
     out << "\n";
   }
+}
 
-  if (!options.json_path.empty()) {
-    nlohmann::json json;
-    json["server"] = options.channel.target;
-    json["server_version"] = server_spec.server_version();
-    json["cores"] = std::thread::hardware_concurrency();
-    json["workers"] = workers;
-    json["seconds_per_cell"] = options.seconds;
-    json["pipeline"] = options.pipeline;
-    auto latency_json = [](const Percentiles& p) {
-      return nlohmann::json{{"calls", p.n},
-                            {"p50_us", p.p50},
-                            {"p90_us", p.p90},
-                            {"p99_us", p.p99},
-                            {"mean_us", p.mean}};
-    };
-    json["latency"] = {{"session", latency_json(session_rt)},
-                       {"unary", latency_json(unary_rt)},
-                       {"in_process", latency_json(local_rt)}};
-    for (const ThroughputRow& row : rows) {
-      nlohmann::json r = {{"sessions", row.sessions},
-                          {"batch", row.batch},
-                          {"remote_env_steps_per_s", row.remote},
-                          {"in_process_env_steps_per_s", row.local},
-                          {"ratio", row.remote / row.local}};
-      if (row.pipelined.has_value()) {
-        r["remote_pipelined_env_steps_per_s"] = *row.pipelined;
-        r["pipelined_ratio"] = *row.pipelined / row.local;
-      }
-      json["throughput"].push_back(r);
+Status WriteJson(const BenchOptions& options, const v1::Spec& server_spec, int workers,
+                 const Latencies& latencies, const std::vector<ThroughputRow>& rows) {
+  nlohmann::json json;
+  json["server"] = options.channel.target;
+  json["server_version"] = server_spec.server_version();
+  json["cores"] = std::thread::hardware_concurrency();
+  json["workers"] = workers;
+  json["seconds_per_cell"] = options.seconds;
+  json["rounds"] = options.rounds;
+  json["pipeline"] = options.pipeline;
+  auto latency_json = [](const Percentiles& p) {
+    return nlohmann::json{{"calls", p.n},
+                          {"p50_us", p.p50},
+                          {"p90_us", p.p90},
+                          {"p99_us", p.p99},
+                          {"mean_us", p.mean}};
+  };
+  json["latency"] = {{"session", latency_json(latencies.session)},
+                     {"unary", latency_json(latencies.unary)},
+                     {"in_process", latency_json(latencies.in_process)},
+                     {"session_get_spec", latency_json(latencies.session_spec)},
+                     {"unary_get_spec", latency_json(latencies.unary_spec)}};
+  json["throughput"] = nlohmann::json::array();
+  for (const ThroughputRow& row : rows) {
+    nlohmann::json r = {{"sessions", row.sessions},
+                        {"batch", row.batch},
+                        {"remote_env_steps_per_s", row.remote},
+                        {"in_process_env_steps_per_s", row.local},
+                        {"ratio", row.remote / row.local}};
+    if (row.pipelined.has_value()) {
+      r["remote_pipelined_env_steps_per_s"] = *row.pipelined;
+      r["pipelined_ratio"] = *row.pipelined / row.local;
     }
-    std::ofstream file(options.json_path);
-    file << json.dump(2) << "\n";
-    if (!file) return Status::Internal("cannot write " + options.json_path);
+    json["throughput"].push_back(r);
+  }
+  std::ofstream file(options.json_path);
+  file << json.dump(2) << "\n";
+  if (!file) return Status::Internal("cannot write " + options.json_path);
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status RunBench(const BenchOptions& options, std::ostream& out) {
+  const int workers = options.workers > 0
+                          ? options.workers
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::shared_ptr<grpc::Channel> channel = CreateLanderChannel(options.channel);
+  LanderClient client(channel, std::chrono::seconds(5));
+  v1::Spec server_spec;
+  LANDER_RETURN_IF_ERROR(client.GetSpec(&server_spec));
+  out << "lander-client bench: server " << options.channel.target << " (lander-server "
+      << server_spec.server_version() << "), " << std::thread::hardware_concurrency()
+      << " cores, in-process physics threads " << workers << " (run the server with --workers "
+      << workers << "), " << options.seconds << " s per column of a cell in " << options.rounds
+      << " turns, " << (options.continuous ? "continuous" : "discrete") << " random actions\n\n";
+
+  Latencies latencies;
+  LANDER_RETURN_IF_ERROR(MeasureLatencies(options, channel, &client, &latencies));
+  PrintLatencies(latencies, out);
+
+  WorkerPool pool(workers);
+  std::vector<ThroughputRow> rows;
+  PrintThroughputHeader(options, out);
+  for (int sessions : options.sessions) {
+    for (int batch : options.batches) {
+      ThroughputRow row;
+      LANDER_RETURN_IF_ERROR(MeasureCell(options, sessions, batch, &pool, &row));
+      PrintThroughputRow(row, out);
+      rows.push_back(row);
+    }
+  }
+  PrintTargets(latencies, rows, out);
+  if (!options.json_path.empty()) {
+    LANDER_RETURN_IF_ERROR(WriteJson(options, server_spec, workers, latencies, rows));
   }
   return Status::Ok();
 }
