@@ -41,6 +41,6 @@ echo "run.sh: lander-server is serving on $server_addr (log: $run_dir/server.log
   --metrics "127.0.0.1:${LANDER_TRAIN_METRICS_PORT:-9465}" "$@"
 
 "$BUILD_DIR/trainer/lander-train" eval --server "$server_addr" \
-  --checkpoint "$run_dir/checkpoint.bin" --episodes 10
+  --checkpoint "$run_dir/checkpoint.bin" --episodes 10 --record "$run_dir/landing.gif"
 
-echo "run.sh: done; results in $run_dir (checkpoint.bin, episodes.csv, updates.csv, training.png)"
+echo "run.sh: done; results in $run_dir (checkpoint.bin, episodes.csv, updates.csv, training.png, landing.gif)"
