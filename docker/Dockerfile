@@ -50,6 +50,9 @@ RUN cmake -S /src -B /build -G Ninja \
  && ldd /out/bin/* | awk '$2 == "=>" && $3 ~ /^\// {print $3}' | sort -u \
       | while read -r lib; do dpkg -S "*/$(basename "$lib")" 2>/dev/null | head -n1 | cut -d: -f1; done \
       | sort -u | tr '\n' ' ' && echo
+# Lets tooling find (and prune) superseded build-stage images: `docker image prune --filter
+# label=org.lander.image` removes only untagged ones.
+LABEL org.lander.image=build
 
 # ---- runtime: libraries only, non-root ----------------------------------------------------------
 FROM ${BASE_IMAGE} AS runtime
@@ -70,7 +73,8 @@ RUN if ldd /usr/local/bin/* | grep 'not found'; then \
       echo "docker build: a runtime library is missing from the runtime stage" >&2; exit 1; fi
 USER lander
 WORKDIR /home/lander
-LABEL org.opencontainers.image.title="Lunar Lander service" \
+LABEL org.lander.image=runtime \
+      org.opencontainers.image.title="Lunar Lander service" \
       org.opencontainers.image.description="LunarLander-v3 over gRPC: lander-server, lander-client, lander-train, lander-sim"
 
 # ---- server: gRPC on 50051, Prometheus metrics on 9464 ------------------------------------------

@@ -1,10 +1,10 @@
 # The Lunar Lander stack: a server (one or more replicas), a PPO trainer that trains against it,
 # and Prometheus scraping both. Written for Debian's docker-compose 1.29 (file format 2.4: it
-# keeps `depends_on: condition: service_healthy`), and works with `docker compose` v2 too.
+# keeps `depends_on: condition: service_healthy`).
 #
 #   scripts/docker-base-image.sh                                 # once: debian:bookworm-slim
 #   docker-compose -f docker/compose.yaml up --build             # train; Prometheus on :9090
-#   LANDER_SERVER_PORTS=50051-50053 LANDER_SERVER_METRICS_PORTS=9464-9466 \
+#   LANDER_SERVER_PORTS=50051-50053 LANDER_SERVER_METRICS_PORTS=0 \
 #     docker-compose -f docker/compose.yaml up --build --scale server=3   # three replicas
 #
 # Every published port binds to ${LANDER_BIND} (127.0.0.1 unless set); a port variable of 0
@@ -60,6 +60,7 @@ services:
       - --streams=${LANDER_TRAIN_STREAMS:-4}
       - --envs=${LANDER_TRAIN_ENVS:-16}
       - --steps=${LANDER_TRAIN_STEPS:-1000000}
+      - --stop-when-solved=${LANDER_TRAIN_STOP_WHEN_SOLVED:-true}
       - --retry-timeout=${LANDER_TRAIN_RETRY_TIMEOUT:-300}
       - --metrics=0.0.0.0:9465
       - --output=/home/lander/runs/compose

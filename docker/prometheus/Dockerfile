@@ -12,6 +12,7 @@ RUN echo 'path-exclude /usr/share/javascript/moment-timezone/data/*' \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/log/apt /var/log/dpkg.log \
  && mkdir -p /prometheus && chown prometheus:prometheus /prometheus
 COPY prometheus.yml /etc/prometheus/prometheus.yml
+LABEL org.lander.image=prometheus
 RUN promtool check config /etc/prometheus/prometheus.yml
 USER prometheus
 EXPOSE 9090

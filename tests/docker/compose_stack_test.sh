@@ -10,7 +10,7 @@
 #      dns:///server:50051);
 #   4. a replica holding sessions is stopped mid-run: the trainer re-makes its envs on the others
 #      and carries on (its documented behaviour, trainer/train.h);
-#   5. the bounded run (2^20 env steps, 512 updates) ends by itself with exit 0 and leaves its
+#   5. the bounded run (2^20 env steps) ends by itself with exit 0 and leaves its
 #      checkpoint, CSV files and plot in the runs volume;
 #   6. Prometheus scraped the trainer's rewards, losses and counters and the replicas' step,
 #      episode and session metrics from their targets.
@@ -39,6 +39,7 @@ skip() {
   printf '\n%s\n%s\n%s\n\n' "************************************************************" \
     "SKIP: containerised tests not run: $*" \
     "************************************************************"
+  skipped=1
   exit "$SKIP_CODE"
 }
 
@@ -67,8 +68,10 @@ ensure_engine() {
     sleep 1
   done
   tail -n 20 "$work/dockerd.log" || true
+  local why="did not answer within 60 s"
+  kill -0 "$started_dockerd_pid" 2>/dev/null || why="exited"
   stop_dockerd
-  skip "dockerd did not come up within 60 s (see $work/dockerd.log)"
+  skip "dockerd $why (log: $work/dockerd.log)"
 }
 
 # ---- the stack -----------------------------------------------------------------------------
@@ -80,6 +83,7 @@ compose_cmd=(docker-compose --ansi never -f "$src/docker/compose.yaml" -p "$proj
 compose() { "${compose_cmd[@]}" "$@"; }
 
 failed=1
+skipped=0
 cleanup() {
   local rc=$?
   trap - EXIT INT TERM
@@ -97,15 +101,26 @@ cleanup() {
       log "docker-compose down failed (see $work/compose-down.txt)"
   fi
   stop_dockerd
-  log "done in $((SECONDS - t0)) s: $( ((failed)) && echo FAILED || echo passed)"
+  local outcome=passed
+  if ((skipped)); then outcome=SKIPPED; elif ((failed)); then outcome=FAILED; fi
+  log "done in $((SECONDS - t0)) s: $outcome"
   exit "$rc"
 }
 trap cleanup EXIT
 trap 'log "interrupted"; exit 1' INT TERM
 
+# The whole run ends within this many seconds (below the ctest TIMEOUT of 2400, which kills
+# without a chance to clean up): every timeout below is clipped to what is left of it.
+readonly budget_end=$((t0 + ${LANDER_DOCKER_TEST_BUDGET:-2100}))
+clip() {  # clip SECONDS: SECONDS, or what is left of the budget if less (at least 1)
+  local left=$((budget_end - SECONDS))
+  ((left < 1)) && left=1
+  echo $(($1 < left ? $1 : left))
+}
+
 # wait_until SECONDS WHAT COMMAND...: polls COMMAND every 2 s.
 wait_until() {
-  local limit=$1 what=$2; shift 2
+  local limit; limit=$(clip "$1"); local what=$2; shift 2
   local deadline=$((SECONDS + limit))
   until "$@"; do
     ((SECONDS < deadline)) || die "timed out after ${limit}s waiting for $what"
@@ -139,19 +154,35 @@ healthy_count() {
 all_servers_healthy() { [[ "$(healthy_count)" -eq "$1" ]]; }
 container_exited() { [[ "$(docker inspect -f '{{.State.Status}}' "$1")" == exited ]]; }
 
+# Stacks of earlier runs that were killed before they could clean up (project landerctest<pid>
+# whose pid is gone) are removed, so that reruns on one machine do not pile up containers.
+reap_stale_runs() {
+  local p pid
+  for p in $(docker ps -a --filter label=com.docker.compose.project \
+    --format '{{.Label "com.docker.compose.project"}}' | sort -u); do
+    [[ "$p" =~ ^landerctest([0-9]+)$ ]] || continue
+    pid=${BASH_REMATCH[1]}
+    kill -0 "$pid" 2>/dev/null && continue
+    log "removing the stack of an earlier, killed run: $p"
+    timeout 120 docker-compose --ansi never -f "$src/docker/compose.yaml" -p "$p" \
+      down --volumes --remove-orphans --timeout 1 >/dev/null 2>&1 || true
+  done
+}
+
 ensure_engine
 # One run at a time on an engine: the runs share the image tags.
 exec 9>/tmp/lander-docker-test.lock
-flock -w 1800 9 || die "another containerised test run held the lock for 30 minutes"
+flock -w "$(clip 1800)" 9 || die "another containerised test run held the lock too long"
+reap_stale_runs
 
 log "base image"
-timeout 600 "$src/scripts/docker-base-image.sh" || die "could not provide debian:bookworm-slim"
+timeout "$(clip 600)" "$src/scripts/docker-base-image.sh" || die "could not provide debian:bookworm-slim"
 
 # ---- images from the working tree ----------------------------------------------------------
 build() {  # build NAME ARGS...: logs to $work/build-NAME.log, prints its tail on failure
   local name=$1; shift
   local start=$SECONDS
-  if ! timeout 1500 docker build "$@" >"$work/build-$name.log" 2>&1; then
+  if ! timeout "$(clip 1500)" docker build "$@" >"$work/build-$name.log" 2>&1; then
     tail -n 60 "$work/build-$name.log"
     die "docker build of $name failed (full log: $work/build-$name.log)"
   fi
@@ -165,10 +196,14 @@ tar -C "$src" --exclude=.git --exclude='./build*' --exclude=./docs --exclude=./t
   --exclude=./reference --exclude=./out --exclude=./runs --exclude=__pycache__ -c . |
   tar -C "$ctx" -x
 jobs_arg=(--build-arg "BUILD_JOBS=${LANDER_DOCKER_BUILD_JOBS:-2}")
+# The build stage is tagged too, so that pruning untagged images below keeps its cache.
+build build-stage -f "$ctx/docker/Dockerfile" --target build "${jobs_arg[@]}" -t "lander-build:$tag" "$ctx"
 build server -f "$ctx/docker/Dockerfile" --target server "${jobs_arg[@]}" -t "lander-server:$tag" "$ctx"
 build trainer -f "$ctx/docker/Dockerfile" --target trainer "${jobs_arg[@]}" -t "lander-trainer:$tag" "$ctx"
 build prometheus -f "$ctx/docker/prometheus/Dockerfile" -t "lander-prometheus:$tag" "$ctx/docker"
 rm -rf "$ctx"
+# Images of earlier runs that these builds superseded (untagged now): gigabytes after a few runs.
+docker image prune -f --filter label=org.lander.image >/dev/null || true
 for i in server trainer prometheus; do
   log "image lander-$i:$tag $(docker image inspect -f '{{.Size}}' "lander-$i:$tag" | awk '{printf "%.0f MB", $1 / 1e6}')"
 done
@@ -177,7 +212,7 @@ compose config -q || die "docker/compose.yaml does not validate"
 # ---- 1. three healthy replicas and Prometheus ----------------------------------------------
 stack_up=1
 log "starting 3 server replicas and Prometheus ($project)"
-timeout 120 "${compose_cmd[@]}" up -d --no-build --scale server=3 server prometheus ||
+timeout "$(clip 120)" "${compose_cmd[@]}" up -d --no-build --scale server=3 server prometheus ||
   die "docker-compose up failed"
 wait_until 90 "3 healthy server replicas (HEALTHCHECK: lander-client health)" all_servers_healthy 3
 prom_url="http://$(compose port prometheus 9090)"
@@ -190,20 +225,24 @@ log "3 replicas healthy and scraped"
 log "lander-client play from a separate container on the stack's network"
 network="$(docker inspect -f '{{range $k, $v := .NetworkSettings.Networks}}{{$k}}{{end}}' \
   "$(containers_of server | head -n1)")"
-play_out="$(timeout 120 docker run --rm --network "$network" --entrypoint lander-client \
+play_out="$(timeout "$(clip 120)" docker run --rm --network "$network" --entrypoint lander-client \
   "lander-server:$tag" --server server:50051 play --policy heuristic --episodes 2 --seed 0 2>&1)" ||
   die "lander-client play failed: $play_out"
 echo "$play_out"
 [[ "$(grep -c '^Test Episode' <<<"$play_out")" -eq 2 ]] || die "expected 2 episode lines from play"
 
 # ---- a bounded training run over 4 session streams ---------------------------------------
-# 2^20 env steps = 512 PPO updates of 16 envs x 128 steps: long enough (about a minute on 2
-# cores) for Prometheus to scrape it several times and to lose a replica in the middle.
+# 2^20 env steps (1024 PPO updates of 16 envs x 64 steps at the trainer's defaults): long enough
+# (under a minute on 2 cores) for Prometheus to scrape it several times and to lose a replica in
+# the middle.
 readonly train_steps=${LANDER_DOCKER_TEST_TRAIN_STEPS:-1048576}
 readonly streams=4
 log "trainer: $train_steps env steps over $streams session streams to dns:///server:50051"
+# The budget, not the solve rule, ends the run: a trainer that solves early must not end the
+# run before the failover below.
 LANDER_TRAIN_STEPS=$train_steps LANDER_TRAIN_STREAMS=$streams LANDER_TRAIN_RETRY_TIMEOUT=60 \
-  timeout 120 "${compose_cmd[@]}" up -d --no-build --no-deps trainer || die "trainer did not start"
+  LANDER_TRAIN_STOP_WHEN_SOLVED=false \
+  timeout "$(clip 120)" "${compose_cmd[@]}" up -d --no-build --no-deps trainer || die "trainer did not start"
 trainer="$(containers_of trainer)"
 trainer_metrics="http://$(compose port trainer 9465)"
 # metric_of URL NAME: the value of an unlabelled sample on a /metrics page ("" if absent).
