@@ -29,8 +29,8 @@ Status RemoteVectorEnv::Create(const std::shared_ptr<grpc::Channel>& channel,
                             " envs, asked for " + std::to_string(spec.num_envs));
   }
   std::string peer = session->peer();
-  out->reset(
-      new RemoteVectorEnv(std::move(session), spec, response.make().vector_id(), std::move(peer)));
+  *out = std::make_unique<RemoteVectorEnv>(std::move(session), spec, response.make().vector_id(),
+                                           std::move(peer));
   return Status::Ok();
 }
 

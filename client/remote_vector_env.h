@@ -42,6 +42,9 @@ class RemoteVectorEnv final : public VectorEnv {
   static Status Create(const std::shared_ptr<grpc::Channel>& channel, const VectorEnvSpec& spec,
                        std::unique_ptr<RemoteVectorEnv>* out);
 
+  // Use Create; this adopts a session on which vector `id` of `spec` has been made.
+  RemoteVectorEnv(std::unique_ptr<Session> session, const VectorEnvSpec& spec, uint64_t id,
+                  std::string peer);
   // Drains pending replies, closes the vector and ends the stream.
   ~RemoteVectorEnv() override;
 
@@ -75,8 +78,6 @@ class RemoteVectorEnv final : public VectorEnv {
   const std::string& peer() const { return peer_; }
 
  private:
-  RemoteVectorEnv(std::unique_ptr<Session> session, const VectorEnvSpec& spec, uint64_t id,
-                  std::string peer);
   Status CheckUsable(bool needs_idle) const;
 
   std::unique_ptr<Session> session_;

@@ -16,7 +16,7 @@ Session::Session(const std::shared_ptr<grpc::Channel>& channel)
 }
 
 std::unique_ptr<Session> Session::Open(const std::shared_ptr<grpc::Channel>& channel) {
-  return std::unique_ptr<Session>(new Session(channel));
+  return std::make_unique<Session>(channel);
 }
 
 Session::~Session() { (void)Finish(); }

@@ -35,6 +35,7 @@ class Session {
   // Opens the stream. Does not wait for the server: a server that cannot be reached shows as
   // UNAVAILABLE from the first Send or Receive.
   static std::unique_ptr<Session> Open(const std::shared_ptr<grpc::Channel>& channel);
+  explicit Session(const std::shared_ptr<grpc::Channel>& channel);  // as Open
 
   // Half-closes, drains and finishes the stream if that has not happened (Finish), so that
   // the server frees the session's envs at once.
@@ -67,7 +68,6 @@ class Session {
   Status Finish();
 
  private:
-  explicit Session(const std::shared_ptr<grpc::Channel>& channel);
   // Collects the final status of a stream that failed a read or write and makes it sticky.
   Status Break(const char* during);
 
