@@ -7,8 +7,8 @@
 # Both final images are the same `runtime` stage (every binary, runtime libraries only, user
 # `lander`) with their own entrypoint and health check; the trainer adds gnuplot for its plots.
 # Shared layers are stored once.
-# Plain Dockerfile syntax only: it builds with the classic builder (docker-compose v1, docker.io
-# 20.10 without BuildKit) as well as with BuildKit.
+# Plain Dockerfile syntax, no BuildKit-only features: the classic builder of docker-compose v1
+# and of docker.io 20.10 builds it.
 
 ARG BASE_IMAGE=debian:bookworm-slim
 
