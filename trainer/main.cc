@@ -232,9 +232,10 @@ int main(int argc, char** argv) {
       ->add_option("--metrics", metrics_address,
                    "Prometheus endpoint host:port (port 0 picks one; 'off' disables)")
       ->capture_default_str();
-  train->add_option("--resume", options.resume_from,
-                    "continue from this checkpoint (settings come from it); without a value, "
-                    "from <output>/checkpoint.bin")
+  train
+      ->add_option("--resume", options.resume_from,
+                   "continue from this checkpoint (settings come from it); without a value, "
+                   "from <output>/checkpoint.bin")
       ->expected(0, 1);
   train
       ->add_option("--checkpoint-every", options.checkpoint_every,
@@ -284,6 +285,9 @@ int main(int argc, char** argv) {
                  "normalise observations by their running mean and std (fast)")
       ->capture_default_str();
   train->add_option("--hidden", hidden, "hidden layer widths, comma-separated (fast)")
+      ->capture_default_str();
+  train->add_option("--activation", f.activation, "hidden activation, tanh or relu (fast)")
+      ->check(CLI::IsMember({"tanh", "relu"}))
       ->capture_default_str();
   train
       ->add_option("--init-log-std", f.initial_log_std,

@@ -33,6 +33,9 @@ Status ValidatePpoConfig(const PpoConfig& c) {
   if (!(c.max_grad_norm > 0)) return bad("max grad norm must be > 0");
   if (!(c.adam_eps > 0)) return bad("Adam eps must be > 0");
   if (c.hidden.empty()) return bad("at least one hidden layer is needed");
+  if (c.activation != "tanh" && c.activation != "relu") {
+    return bad("activation must be tanh or relu, not '" + c.activation + "'");
+  }
   for (int h : c.hidden) {
     if (h < 1) return bad("hidden widths must be >= 1");
   }
@@ -44,8 +47,10 @@ PolicySpec FastPolicySpec(const PpoConfig& config, bool continuous) {
   spec.action_kind = continuous ? ActionKind::kContinuous : ActionKind::kDiscrete;
   spec.observation_size = kObservationSize;
   spec.action_size = continuous ? kContinuousActionSize : kNumDiscreteActions;
-  spec.actor = MlpSpec(kObservationSize, config.hidden, spec.action_size, nn::LayerKind::kTanh);
-  spec.critic = MlpSpec(kObservationSize, config.hidden, 1, nn::LayerKind::kTanh);
+  const nn::LayerKind activation =
+      config.activation == "relu" ? nn::LayerKind::kRelu : nn::LayerKind::kTanh;
+  spec.actor = MlpSpec(kObservationSize, config.hidden, spec.action_size, activation);
+  spec.critic = MlpSpec(kObservationSize, config.hidden, 1, activation);
   spec.initial_log_std = config.initial_log_std;
   spec.normalize_observations = config.normalize_observations;
   return spec;

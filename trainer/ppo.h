@@ -13,6 +13,7 @@
 
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "trainer/algorithm.h"
@@ -24,26 +25,27 @@ namespace lander::trainer {
 // Defaults chosen by measurement (see docs/readme/trainer.md, "Choosing the defaults").
 struct PpoConfig {
   int num_envs = 16;
-  int rollout_steps = 128;  // per env and iteration
+  int rollout_steps = 64;  // per env and iteration
   int epochs = 10;
-  int minibatches = 4;  // num_envs * rollout_steps must be a multiple
+  int minibatches = 16;  // num_envs * rollout_steps must be a multiple
   double learning_rate = 3e-4;
   bool anneal_learning_rate = true;  // linearly to 0 over the budget
-  double gamma = 0.99;
-  double gae_lambda = 0.95;
+  double gamma = 0.999;
+  double gae_lambda = 0.98;
   double clip = 0.2;
   double value_coef = 0.5;
-  double entropy_coef = 0.01;
+  double entropy_coef = 0.005;
   double max_grad_norm = 0.5;
   double adam_eps = 1e-5;
   bool normalize_advantages = true;
   // Divide rewards by the running std of the discounted return (the value net then learns
   // returns of order one); episode returns in logs and metrics stay unscaled.
-  bool normalize_rewards = false;
+  bool normalize_rewards = true;
   // Normalise observations by their running mean and std (see PolicySpec).
-  bool normalize_observations = false;
+  bool normalize_observations = true;
   std::vector<int> hidden = {64, 64};
-  double initial_log_std = 0.0;  // continuous actions
+  std::string activation = "relu";  // of the hidden layers: tanh or relu
+  double initial_log_std = 0.0;     // continuous actions
 };
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(PpoConfig, num_envs, rollout_steps, epochs,
@@ -51,7 +53,7 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(PpoConfig, num_envs, rollout_ste
                                                 gamma, gae_lambda, clip, value_coef, entropy_coef,
                                                 max_grad_norm, adam_eps, normalize_advantages,
                                                 normalize_rewards, normalize_observations, hidden,
-                                                initial_log_std)
+                                                activation, initial_log_std)
 
 // INVALID_ARGUMENT naming the first bad field.
 Status ValidatePpoConfig(const PpoConfig& config);

@@ -27,6 +27,9 @@ PpoConfig SmallConfig() {
   c.minibatches = 1;
   c.epochs = 1;
   c.hidden = {16};
+  // Raw observations and rewards, so that the rollout can be checked by hand.
+  c.normalize_observations = false;
+  c.normalize_rewards = false;
   return c;
 }
 

@@ -329,6 +329,7 @@ TEST_F(TrainTest, EvalPrintsEveryTestEpisodeAndASummary) {
                   .episodes = 3,
                   .deterministic = deterministic,
                   .seed = 42,
+                  .record = "",
                   .out = &out};
     EvalResult result;
     ASSERT_TRUE(Evaluate(e, local_.get(), &result).ok());
@@ -360,9 +361,9 @@ TEST_F(TrainTest, ContinuousLanderTrainsAndEvaluates) {
   EXPECT_EQ(c.tensors.count("log_std"), 1u);
   std::ostringstream out;
   EvalResult result;
-  ASSERT_TRUE(
-      Evaluate({.checkpoint = r.checkpoint_path, .episodes = 2, .out = &out}, local_.get(), &result)
-          .ok());
+  ASSERT_TRUE(Evaluate({.checkpoint = r.checkpoint_path, .episodes = 2, .record = "", .out = &out},
+                       local_.get(), &result)
+                  .ok());
   EXPECT_EQ(result.returns.size(), 2u);
 }
 

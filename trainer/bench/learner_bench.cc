@@ -7,7 +7,9 @@
 // the right shapes, since the arithmetic does not depend on the values.
 //
 //   learner_bench [--envs 16] [--rollout-steps 128] [--epochs 10] [--minibatches 4]
-//                 [--hidden 64,64] [--updates 30] [--continuous]
+//                 [--hidden 64,64] [--activation tanh] [--updates 30] [--continuous]
+
+#include <time.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -18,6 +20,18 @@
 #include <vector>
 
 #include "trainer/ppo.h"
+
+namespace {
+
+// CPU time of this thread: unlike wall-clock time it does not count the time other processes
+// on a shared machine hold the core.
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using lander::trainer::FastPpo;
@@ -35,6 +49,7 @@ int main(int argc, char** argv) {
   app.add_option("--updates", updates, "timed updates (after 2 warm-up ones)")
       ->capture_default_str();
   app.add_flag("--continuous", continuous);
+  app.add_option("--activation", config.activation)->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   config.hidden.clear();
   std::stringstream widths(hidden);
@@ -60,14 +75,18 @@ int main(int argc, char** argv) {
   }
 
   for (int i = 0; i < 2; ++i) ppo.Update();
-  std::vector<double> seconds;
+  std::vector<double> seconds, cpu;
   for (int i = 0; i < updates; ++i) {
     const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = ThreadCpuSeconds();
     ppo.Update();
+    cpu.push_back(ThreadCpuSeconds() - cpu_start);
     seconds.push_back(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   std::sort(seconds.begin(), seconds.end());
+  std::sort(cpu.begin(), cpu.end());
+  const double cpu_median = cpu[cpu.size() / 2];
   const double median = seconds[seconds.size() / 2];
   const double best = seconds.front();
   const double sample_gradients = static_cast<double>(ro.size()) * config.epochs;
@@ -80,5 +99,9 @@ int main(int argc, char** argv) {
               best * 1e3, updates);
   std::printf("  throughput: %.2fM sample-gradients/s (median), %.2fM (best)\n",
               sample_gradients / median / 1e6, sample_gradients / best / 1e6);
+  std::printf(
+      "  per CPU-second of this thread: %.2fM sample-gradients/s (median update %.2f ms "
+      "of CPU)\n",
+      sample_gradients / cpu_median / 1e6, cpu_median * 1e3);
   return 0;
 }

@@ -81,7 +81,8 @@ class Adam {
 template <typename T>
 double ClipGradNorm(const std::vector<Parameter<T>*>& params, double max_norm) {
   double squared = 0;
-  for (const Parameter<T>* p : params) squared += p->grad.template cast<double>().squaredNorm();
+  // Per-tensor sums in T vectorise; they are accumulated in double.
+  for (const Parameter<T>* p : params) squared += static_cast<double>(p->grad.squaredNorm());
   const double norm = std::sqrt(squared);
   const double coefficient = max_norm / (norm + 1e-6);
   if (coefficient < 1.0) {
