@@ -23,15 +23,14 @@ namespace lander::nn {
 
 // ---- Categorical -------------------------------------------------------------------------------
 
-// Column-wise log-softmax of logits (K x batch), computed stably.
+// Column-wise log-softmax of logits (K x batch), computed stably. Whole-matrix array
+// expressions, so that Eigen vectorises exp and log across the batch.
 template <typename T>
 void LogSoftmax(const Matrix<T>& logits, Matrix<T>* log_probs) {
-  log_probs->resize(logits.rows(), logits.cols());
-  for (Eigen::Index j = 0; j < logits.cols(); ++j) {
-    const T max = logits.col(j).maxCoeff();
-    const T log_sum = std::log((logits.col(j).array() - max).exp().sum()) + max;
-    log_probs->col(j).array() = logits.col(j).array() - log_sum;
-  }
+  const RowVector<T> max = logits.colwise().maxCoeff();
+  *log_probs = logits.rowwise() - max;
+  const RowVector<T> log_sum = log_probs->array().exp().colwise().sum().log();
+  log_probs->rowwise() -= log_sum;
 }
 
 // log pi(a_j) and the entropy of each column of log_probs (K x batch).
@@ -40,11 +39,8 @@ void CategoricalEvaluate(const Matrix<T>& log_probs, std::span<const int32_t> ac
                          Matrix<T>* log_prob, Matrix<T>* entropy) {
   const Eigen::Index n = log_probs.cols();
   log_prob->resize(1, n);
-  entropy->resize(1, n);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    (*log_prob)(0, j) = log_probs(actions[j], j);
-    (*entropy)(0, j) = -(log_probs.col(j).array().exp() * log_probs.col(j).array()).sum();
-  }
+  *entropy = -(log_probs.array().exp() * log_probs.array()).colwise().sum();
+  for (Eigen::Index j = 0; j < n; ++j) (*log_prob)(0, j) = log_probs(actions[j], j);
 }
 
 // dL/dlogits from g_log_prob = dL/dlog pi(a_j) and g_entropy = dL/dH_j (1 x batch each):
@@ -53,14 +49,16 @@ template <typename T>
 void CategoricalBackward(const Matrix<T>& log_probs, std::span<const int32_t> actions,
                          const Matrix<T>& g_log_prob, const Matrix<T>& g_entropy,
                          Matrix<T>* d_logits) {
-  d_logits->resize(log_probs.rows(), log_probs.cols());
-  for (Eigen::Index j = 0; j < log_probs.cols(); ++j) {
-    const auto lp = log_probs.col(j).array();
-    const auto p = lp.exp();
-    const T h = -(p * lp).sum();
-    d_logits->col(j).array() = -g_log_prob(0, j) * p - g_entropy(0, j) * p * (lp + h);
-    (*d_logits)(actions[j], j) += g_log_prob(0, j);
-  }
+  const Eigen::Index n = log_probs.cols();
+  // d = -p * (g_lp + g_H * (log p + H)), column by column through row broadcasts.
+  *d_logits = log_probs.array().exp();  // p
+  const RowVector<T> h = -(d_logits->array() * log_probs.array()).colwise().sum();
+  Matrix<T> inner = log_probs;  // log p + H
+  inner.rowwise() += h;
+  inner.array().rowwise() *= g_entropy.row(0).array();
+  inner.rowwise() += g_log_prob.row(0);
+  d_logits->array() *= -inner.array();
+  for (Eigen::Index j = 0; j < n; ++j) (*d_logits)(actions[j], j) += g_log_prob(0, j);
 }
 
 // Draws from column `col` of log_probs by inverting the CDF.
