@@ -2,12 +2,16 @@
 
 #include "client/channel.h"
 
+#include <arpa/inet.h>
 #include <grpcpp/create_channel.h>
 #include <grpcpp/security/credentials.h>
 #include <grpcpp/support/channel_arguments.h>
 #include <grpcpp/support/client_interceptor.h>
+#include <netdb.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <climits>
 #include <utility>
 #include <vector>
@@ -67,6 +71,47 @@ std::shared_ptr<grpc::Channel> CreateLanderChannel(const ChannelConfig& config) 
   }
   return grpc::experimental::CreateCustomChannelWithInterceptors(
       config.target, grpc::InsecureChannelCredentials(), args, std::move(interceptors));
+}
+
+std::vector<std::string> SpreadTargets(const std::string& target, int count) {
+  std::vector<std::string> out(std::max(count, 0), target);
+  std::string name = target;
+  if (name.rfind("dns:///", 0) == 0) {
+    name = name.substr(7);
+  } else if (name.find("://") != std::string::npos || name.rfind("unix:", 0) == 0 ||
+             name.rfind("ipv4:", 0) == 0 || name.rfind("ipv6:", 0) == 0) {
+    return out;
+  }
+  const size_t colon = name.rfind(':');
+  if (colon == std::string::npos || name.front() == '[') return out;
+  const std::string host = name.substr(0, colon), port = name.substr(colon + 1);
+
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  if (getaddrinfo(host.c_str(), port.c_str(), &hints, &found) != 0) return out;
+  std::vector<std::string> addresses;
+  for (const addrinfo* a = found; a != nullptr; a = a->ai_next) {
+    char text[INET_ADDRSTRLEN] = {};
+    const auto* in = reinterpret_cast<const sockaddr_in*>(a->ai_addr);
+    if (inet_ntop(AF_INET, &in->sin_addr, text, sizeof(text)) != nullptr) {
+      addresses.push_back(std::string(text) + ":" + port);
+    }
+  }
+  freeaddrinfo(found);
+  std::sort(addresses.begin(), addresses.end());
+  addresses.erase(std::unique(addresses.begin(), addresses.end()), addresses.end());
+  if (addresses.empty()) return out;
+  for (int k = 0; k < count; ++k) {
+    std::string list = "ipv4:";
+    for (size_t j = 0; j < addresses.size(); ++j) {
+      if (j > 0) list += ",";
+      list += addresses[(k + j) % addresses.size()];
+    }
+    out[k] = list;
+  }
+  return out;
 }
 
 std::string DefaultClientId() {

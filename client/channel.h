@@ -19,6 +19,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace lander {
 
@@ -43,6 +44,16 @@ struct ChannelConfig {
 
 // Never fails: a bad target gives a channel whose calls fail with UNAVAILABLE.
 std::shared_ptr<grpc::Channel> CreateLanderChannel(const ChannelConfig& config);
+
+// Targets that spread `count` sessions over the replicas behind `target` deterministically.
+// A round_robin channel opened cold sends its first calls to whichever replica connects
+// first, so several sessions made at once can all land on one replica; instead, a name
+// ("dns:///host:port" or "host:port") is resolved now, its addresses sorted, and target k is
+// the gRPC address list "ipv4:a_k,a_k+1,..." (rotated to start at replica k mod n), meant for
+// a pick_first channel: session k goes to replica k mod n and fails over to the next one if
+// that replica is down. Other targets (unix:, ipv4:/ipv6: lists) and names that do not
+// resolve are returned unchanged, `count` times.
+std::vector<std::string> SpreadTargets(const std::string& target, int count);
 
 // "<hostname>-<pid>": distinct per process, stable for its life.
 std::string DefaultClientId();

@@ -142,22 +142,32 @@ class RemoteEnvFactory final : public EnvFactory {
     const int streams =
         std::clamp(config_.streams > 0 ? config_.streams : static_cast<int>(config_.servers.size()),
                    1, num_envs);
-    // Fresh channels each time: after a server restart the old ones may sit in backoff.
-    std::vector<std::shared_ptr<grpc::Channel>> channels;
-    for (size_t i = 0; i < config_.servers.size(); ++i) {
-      ChannelConfig channel_config;
-      channel_config.target = config_.servers[i];
-      channel_config.client_id = config_.client_id;
-      channel_config.round_robin = config_.round_robin;
-      channel_config.connection_index = static_cast<int>(i);
-      channels.push_back(CreateLanderChannel(channel_config));
+    // Fresh channels each time: after a server restart the old ones may sit in backoff. Stream k
+    // goes to server k mod S; with --round-robin, the streams of one server name are spread
+    // over its replicas by SpreadTargets (resolved anew here, so a replica that went away is
+    // left out when the envs are re-made).
+    const int servers = static_cast<int>(config_.servers.size());
+    std::vector<std::vector<std::string>> targets(servers);
+    for (int i = 0; i < servers; ++i) {
+      const int streams_here = streams / servers + (i < streams % servers ? 1 : 0);
+      targets[i] = config_.round_robin
+                       ? SpreadTargets(config_.servers[i], std::max(streams_here, 1))
+                       : std::vector<std::string>(std::max(streams_here, 1), config_.servers[i]);
     }
     std::vector<std::unique_ptr<RemoteVectorEnv>> shards;
     for (int k = 0; k < streams; ++k) {
       const int n = num_envs / streams + (k < num_envs % streams ? 1 : 0);
+      ChannelConfig channel_config;
+      channel_config.target = targets[k % servers][k / servers];
+      // A target SpreadTargets left as it was (an address list, a unix socket) still gets
+      // gRPC's round-robin when asked for; a rotated list wants pick_first.
+      channel_config.round_robin =
+          config_.round_robin && channel_config.target == config_.servers[k % servers];
+      channel_config.client_id = config_.client_id;
+      channel_config.connection_index = k;
       std::unique_ptr<RemoteVectorEnv> shard;
-      LANDER_RETURN_IF_ERROR(
-          RemoteVectorEnv::Create(channels[k % channels.size()], SameStepSpec(options, n), &shard));
+      LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(CreateLanderChannel(channel_config),
+                                                     SameStepSpec(options, n), &shard));
       shards.push_back(std::move(shard));
     }
     *out = std::make_unique<ShardedRemoteEnv>(SameStepSpec(options, num_envs), std::move(shards));
