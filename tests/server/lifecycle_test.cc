@@ -633,7 +633,9 @@ TEST(ServerLifecycleTest, GracefulShutdownWithCallsInFlight) {
 
   watch->Read(&watched, nullptr);
   ASSERT_TRUE(cq.Next(&tag, &ok));
-  if (ok) EXPECT_EQ(watched.value(), kNotServing);
+  if (ok) {
+    EXPECT_EQ(watched.value(), kNotServing);
+  }
   EXPECT_TRUE(ok) << "the Watch stream should report NOT_SERVING before it ends";
 
   const std::optional<int> exit_code = server->Wait(milliseconds(8000));

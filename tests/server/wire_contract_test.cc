@@ -378,7 +378,9 @@ TEST_F(WireContractTest, SessionPipelinesInOrderWithInBandErrors) {
   ASSERT_TRUE(session.Send(AsSession(reset)));
   for (int t = 0; t < kSteps; ++t) {
     actions.push_back(RandomDiscrete(&rng, 4));
-    if (t == kBadAt) ASSERT_TRUE(session.Send(AsSession(DiscreteStep(id, {0, 1, 9, 0}))));
+    if (t == kBadAt) {
+      ASSERT_TRUE(session.Send(AsSession(DiscreteStep(id, {0, 1, 9, 0}))));
+    }
     ASSERT_TRUE(session.Send(AsSession(DiscreteStep(id, actions.back()))));
   }
   ASSERT_TRUE(session.Send(v1::SessionRequest()));  // empty: in-band INVALID_ARGUMENT
