@@ -27,7 +27,7 @@ struct PpoConfig {
   int num_envs = 16;
   int rollout_steps = 64;  // per env and iteration
   int epochs = 10;
-  int minibatches = 16;  // num_envs * rollout_steps must be a multiple
+  int minibatches = 8;  // num_envs * rollout_steps must be a multiple
   double learning_rate = 3e-4;
   bool anneal_learning_rate = true;  // linearly to 0 over the budget
   double gamma = 0.999;

@@ -121,7 +121,7 @@ class Relu final : public Layer<T> {
   LayerSpec spec() const override { return {.kind = LayerKind::kRelu}; }
   void Forward(const Matrix<T>& x, Mode, Rng*, Matrix<T>* y, Matrix<T>*) const override {
     y->resize(x.rows(), x.cols());
-    y->array() = x.array().max(T(0));
+    y->noalias() = x.cwiseMax(T(0));
   }
   void Backward(const Matrix<T>& x, const Matrix<T>&, const Matrix<T>&, const Matrix<T>& dy,
                 Matrix<T>* dx) override {
