@@ -2,7 +2,7 @@
 //
 // lander-train: trains a PPO agent on LunarLander-v3 against lander-server (or in-process),
 // and evaluates checkpoints. `lander-train --help` and `lander-train train --help` list the
-// flags; docs/readme/trainer.md explains them.
+// flags; README.md ("The trainer") explains them.
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>

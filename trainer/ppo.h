@@ -22,7 +22,7 @@
 
 namespace lander::trainer {
 
-// Defaults chosen by measurement (see docs/readme/trainer.md, "Choosing the defaults").
+// Defaults chosen by measurement (see README.md, "Choosing the defaults").
 struct PpoConfig {
   int num_envs = 16;
   int rollout_steps = 64;  // per env and iteration

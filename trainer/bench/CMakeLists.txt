@@ -1,3 +1,3 @@
-# Benchmark programs and scripts of the trainer (they print figures; see docs/readme/trainer.md).
+# Benchmark programs and scripts of the trainer (they print figures; see README.md, "The trainer").
 add_executable(learner_bench learner_bench.cc)
 target_link_libraries(learner_bench PRIVATE lander_trainer CLI11::CLI11)
