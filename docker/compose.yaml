@@ -60,7 +60,7 @@ services:
       - --streams=${LANDER_TRAIN_STREAMS:-4}
       - --envs=${LANDER_TRAIN_ENVS:-16}
       - --steps=${LANDER_TRAIN_STEPS:-1000000}
-      - --stop-when-solved=${LANDER_TRAIN_STOP_WHEN_SOLVED:-true}
+      - --stop-when-solved=${LANDER_TRAIN_STOP_WHEN_SOLVED:-false}
       - --retry-timeout=${LANDER_TRAIN_RETRY_TIMEOUT:-300}
       - --metrics=0.0.0.0:9465
       - --output=/home/lander/runs/compose
