@@ -43,14 +43,10 @@ void RequestRunner::CloseSession(uint64_t session_id) { registry_->CloseSession(
 
 void RequestRunner::Reset(const Caller& caller, const v1::ResetRequest& request,
                           v1::ResetResponse* response, Completion* completion) {
-  std::shared_ptr<Vector> held;
-  Status status = registry_->Acquire(caller.client_id, request.vector_id(), &held);
-  if (!status.ok()) {
-    completion->OnComplete(status);
-    return;
-  }
+  std::shared_ptr<Vector> held = AcquireOrComplete(caller, request.vector_id(), completion);
+  if (held == nullptr) return;
   Vector* vector = held.get();
-  status = ToResetArgs(request, &vector->reset_args);
+  Status status = ToResetArgs(request, &vector->reset_args);
   if (status.ok()) status = vector->batch->PrepareReset(vector->reset_args);
   if (!status.ok()) {
     registry_->Release(vector);
@@ -80,15 +76,23 @@ void RequestRunner::FinishReset(Vector* vector) {
   EndRequest(vector, Status::Ok());
 }
 
-void RequestRunner::Step(const Caller& caller, const v1::StepRequest& request,
-                         v1::StepResponse* response, Completion* completion) {
+std::shared_ptr<Vector> RequestRunner::AcquireOrComplete(const Caller& caller, uint64_t vector_id,
+                                                         Completion* completion) {
   std::shared_ptr<Vector> held;
-  Status status = registry_->Acquire(caller.client_id, request.vector_id(), &held);
+  const Status status = registry_->Acquire(caller.client_id, vector_id, &held);
   if (!status.ok()) {
     completion->OnComplete(status);
-    return;
+    return nullptr;
   }
+  return held;
+}
+
+void RequestRunner::Step(const Caller& caller, const v1::StepRequest& request,
+                         v1::StepResponse* response, Completion* completion) {
+  std::shared_ptr<Vector> held = AcquireOrComplete(caller, request.vector_id(), completion);
+  if (held == nullptr) return;
   Vector* vector = held.get();
+  Status status;
   if (request.discrete_actions_size() > 0 && request.continuous_actions_size() > 0) {
     status = Status::InvalidArgument(
         "send either discrete_actions or continuous_actions, not both (this vector is " +
@@ -130,13 +134,10 @@ void RequestRunner::FinishStep(Vector* vector) {
 
 void RequestRunner::Render(const Caller& caller, const v1::RenderRequest& request,
                            v1::RenderResponse* response, Completion* completion) {
-  std::shared_ptr<Vector> held;
-  Status status = registry_->Acquire(caller.client_id, request.vector_id(), &held);
-  if (!status.ok()) {
-    completion->OnComplete(status);
-    return;
-  }
+  std::shared_ptr<Vector> held = AcquireOrComplete(caller, request.vector_id(), completion);
+  if (held == nullptr) return;
   Vector* vector = held.get();
+  Status status;
   const int n = vector->batch->num_envs();
   if (!vector->batch->spec().options.render) {
     status = Status::FailedPrecondition(

@@ -54,6 +54,10 @@ class RequestRunner {
   void CloseSession(uint64_t session_id);
 
  private:
+  // Takes exclusive use of the vector for the caller; on failure completes the request with
+  // the registry's status and returns null.
+  std::shared_ptr<Vector> AcquireOrComplete(const Caller& caller, uint64_t vector_id,
+                                            Completion* completion);
   // Hands the held vector to the pool's completion; ends the request.
   void FinishReset(Vector* vector);
   void FinishStep(Vector* vector);
