@@ -14,6 +14,19 @@
 
 namespace lander::trainer {
 
+ReturnStats SummarizeReturns(const std::vector<double>& returns) {
+  ReturnStats s;
+  double sum = 0;
+  for (double x : returns) sum += x;
+  s.mean = sum / static_cast<double>(returns.size());
+  double var = 0;
+  for (double x : returns) var += (x - s.mean) * (x - s.mean);
+  s.stddev = std::sqrt(var / static_cast<double>(returns.size()));
+  s.min = *std::min_element(returns.begin(), returns.end());
+  s.max = *std::max_element(returns.begin(), returns.end());
+  return s;
+}
+
 Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result) {
   *result = EvalResult();
   std::ostream& out = options.out != nullptr ? *options.out : std::cout;
@@ -76,14 +89,7 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
         << " frames, to " << options.record << std::endl;
   }
   const auto& r = result->returns;
-  double sum = 0;
-  for (double x : r) sum += x;
-  result->mean = sum / static_cast<double>(r.size());
-  double var = 0;
-  for (double x : r) var += (x - result->mean) * (x - result->mean);
-  result->stddev = std::sqrt(var / static_cast<double>(r.size()));
-  result->min = *std::min_element(r.begin(), r.end());
-  result->max = *std::max_element(r.begin(), r.end());
+  static_cast<ReturnStats&>(*result) = SummarizeReturns(r);
   const int solved = static_cast<int>(
       std::count_if(r.begin(), r.end(), [](double x) { return x >= kRewardThreshold; }));
   char buf[200];
@@ -94,6 +100,39 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
                 result->mean, result->stddev, result->min, result->max, solved, options.episodes,
                 kRewardThreshold);
   out << buf << std::endl;
+  return Status::Ok();
+}
+
+Status Validate(ActorCritic& agent, uint64_t seed, VectorEnv* env, ValidationResult* result) {
+  *result = ValidationResult();
+  const int n = env->num_envs();
+  VectorStep step;
+  ResetArgs reset;
+  reset.seed = seed;
+  LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
+  std::vector<double> returns(n, 0.0);
+  std::vector<bool> done(n, false);
+  int remaining = n;
+  nn::Rng rng(seed);  // unused by deterministic actions, but Act takes one
+  ActionBatch act;
+  Matrix<float> obs;
+  while (remaining > 0) {
+    agent.PrepareObservations(
+        Eigen::Map<const Matrix<float>>(step.observations.data(), kObservationSize, n), &obs);
+    agent.Act(obs, nn::Mode::kEval, /*deterministic=*/true, /*with_value=*/false, &rng, &act);
+    LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.clipped, &step)
+                                              : env->StepDiscrete(act.discrete, &step));
+    result->env_steps += n;
+    for (int e = 0; e < n; ++e) {
+      if (done[e]) continue;
+      returns[e] += step.rewards[e];
+      if (step.terminated[e] || step.truncated[e]) {
+        done[e] = true;
+        --remaining;
+      }
+    }
+  }
+  static_cast<ReturnStats&>(*result) = SummarizeReturns(returns);
   return Status::Ok();
 }
 

@@ -1,10 +1,12 @@
 // Copyright 2026 The Lunar Lander Service Authors.
 //
-// `lander-train eval`: runs a checkpoint's actor in eval mode (dropout off) on one env for a
-// number of episodes and prints "Test Episode i, Total Reward: x" for each, then a summary.
-// Actions are sampled from the policy as the article does, or its mode with `deterministic`.
+// Running a policy without learning from it. Evaluate is `lander-train eval`: a checkpoint's
+// actor in eval mode (dropout off) on one env for a number of episodes, printing "Test Episode
+// i, Total Reward: x" for each, then a summary; actions are sampled from the policy as the
+// article does, or its mode with `deterministic`. Validate is what training uses to pick the
+// policy it keeps: one deterministic episode on each env of a vector, always on the same seeds.
 //
-// Thread-safety: runs on the calling thread.
+// Thread-safety: both run on the calling thread.
 
 #ifndef LANDER_TRAINER_EVALUATE_H_
 #define LANDER_TRAINER_EVALUATE_H_
@@ -16,6 +18,7 @@
 
 #include "server/sim/status.h"
 #include "trainer/envs.h"
+#include "trainer/policy.h"
 
 namespace lander::trainer {
 
@@ -32,16 +35,32 @@ struct EvalOptions {
   std::ostream* out = nullptr;  // null = std::cout
 };
 
-struct EvalResult {
-  std::vector<double> returns;
+struct ReturnStats {
   double mean = 0;
-  double stddev = 0;
+  double stddev = 0;  // population
   double min = 0;
   double max = 0;
 };
 
+// REQUIRES: !returns.empty().
+ReturnStats SummarizeReturns(const std::vector<double>& returns);
+
+struct EvalResult : ReturnStats {
+  std::vector<double> returns;
+};
+
 // Errors of ReadCheckpoint and of the env (not retried).
 Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result);
+
+struct ValidationResult : ReturnStats {
+  int64_t env_steps = 0;  // all envs, including those stepped after their episode had ended
+};
+
+// Resets `env` (env i with seed + i) and runs `agent`'s deterministic policy until every env
+// has finished one episode; the result is over those num_envs() episodes. Reusing the seeds
+// makes successive policies meet the same landers, so their scores differ by the policy
+// rather than by the draw. `env` must be in SAME_STEP autoreset mode. Errors are the env's.
+Status Validate(ActorCritic& agent, uint64_t seed, VectorEnv* env, ValidationResult* result);
 
 }  // namespace lander::trainer
 

@@ -59,7 +59,18 @@ nlohmann::json History::ToJson() const {
     u.push_back({r.env_steps, r.episodes, s.policy_loss, s.value_loss, s.entropy, s.approx_kl,
                  s.clip_fraction, s.explained_variance, s.learning_rate, s.grad_norm});
   }
-  return {{"episodes", e}, {"updates", u}};
+  nlohmann::json v = nlohmann::json::array();
+  for (const ValidationRow& r : validations_) {
+    v.push_back({r.env_steps, r.updates, r.mean, r.stddev, r.min});
+  }
+  return {{"episodes", e}, {"updates", u}, {"validations", v}};
+}
+
+const ValidationRow* History::BestValidation() const {
+  const auto best = std::max_element(
+      validations_.begin(), validations_.end(),
+      [](const ValidationRow& a, const ValidationRow& b) { return a.mean < b.mean; });
+  return best == validations_.end() ? nullptr : &*best;
 }
 
 Status History::FromJson(const nlohmann::json& j) {
@@ -90,6 +101,14 @@ Status History::FromJson(const nlohmann::json& j) {
                             .episodes = u.at(1).get<int64_t>(),
                             .stats = s});
     }
+    // Checkpoints written before validations existed have none.
+    for (const auto& v : j.value("validations", nlohmann::json::array())) {
+      h.validations_.push_back({.env_steps = v.at(0).get<int64_t>(),
+                                .updates = v.at(1).get<int64_t>(),
+                                .mean = v.at(2).get<double>(),
+                                .stddev = v.at(3).get<double>(),
+                                .min = v.at(4).get<double>()});
+    }
   } catch (const nlohmann::json::exception& e) {
     return Status::DataLoss(std::string("checkpoint history is malformed: ") + e.what());
   }
@@ -108,6 +127,16 @@ Status History::WriteCsv(const std::string& dir) const {
           << r.mean100 << '\n';
     }
     if (!out) return Status::Internal("cannot write " + (base / "episodes.csv").string());
+  }
+  if (!validations_.empty()) {
+    std::ofstream out(base / "validations.csv");
+    if (!out) return Status::Internal("cannot write " + (base / "validations.csv").string());
+    out << "env_steps,updates,mean,stddev,min\n";
+    for (const ValidationRow& r : validations_) {
+      out << r.env_steps << ',' << r.updates << ',' << r.mean << ',' << r.stddev << ',' << r.min
+          << '\n';
+    }
+    if (!out) return Status::Internal("cannot write " + (base / "validations.csv").string());
   }
   std::ofstream out(base / "updates.csv");
   if (!out) return Status::Internal("cannot write " + (base / "updates.csv").string());

@@ -6,7 +6,7 @@
 // gnuplot (pngcairo): returns per episode with their mean of 100 above, policy and value
 // losses per update below, like the article's figure.
 //
-// Files in the output folder: episodes.csv, updates.csv, training.gp (the gnuplot script, kept
+// Files in the output folder: episodes.csv, updates.csv, validations.csv (if any), training.gp (the gnuplot script, kept
 // so the plot can be redrawn or restyled), training.png.
 //
 // Thread-safety: none; owned by the training thread.
@@ -39,13 +39,26 @@ struct UpdateRow {
   UpdateStats stats;
 };
 
+// One validation of the policy during the selection phase (see TrainOptions::select_steps).
+struct ValidationRow {
+  int64_t env_steps = 0;  // training env steps when the policy was validated
+  int64_t updates = 0;
+  double mean = 0;
+  double stddev = 0;
+  double min = 0;
+};
+
 class History {
  public:
   void AddEpisode(int64_t env_steps, const FinishedEpisode& episode);
   void AddUpdate(int64_t env_steps, const UpdateStats& stats);
+  void AddValidation(const ValidationRow& row) { validations_.push_back(row); }
 
   const std::vector<EpisodeRow>& episodes() const { return episodes_; }
   const std::vector<UpdateRow>& updates() const { return updates_; }
+  const std::vector<ValidationRow>& validations() const { return validations_; }
+  // The highest validation mean so far, or nullptr before the first validation.
+  const ValidationRow* BestValidation() const;
   // Mean return of the last min(n, episodes) episodes; 0 with none.
   double MeanOfLast(int n) const;
 
@@ -53,12 +66,13 @@ class History {
   // DATA_LOSS if the JSON does not hold a history.
   Status FromJson(const nlohmann::json& j);
 
-  // episodes.csv and updates.csv in `dir`.
+  // episodes.csv, updates.csv and (if there were validations) validations.csv in `dir`.
   Status WriteCsv(const std::string& dir) const;
 
  private:
   std::vector<EpisodeRow> episodes_;
   std::vector<UpdateRow> updates_;
+  std::vector<ValidationRow> validations_;
 };
 
 // Writes training.gp next to the CSVs in `dir` and runs gnuplot on it to draw training.png.

@@ -148,8 +148,13 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
           << " episodes=" << result.episodes << " env_steps=" << result.env_steps
           << " updates=" << result.updates << " solved_at_episode=" << result.solved_at_episode
           << " solved_at_env_steps=" << result.solved_at_env_steps
+          << " solved_at_wall_seconds=" << result.solved_at_wall_seconds
           << " wall_seconds=" << result.wall_seconds << " mean100=" << result.mean100
-          << " env_failures=" << result.env_failures;
+          << " env_failures=" << result.env_failures
+          << " validation_env_steps=" << result.validation_env_steps;
+  if (const lander::trainer::ValidationRow* best = result.history.BestValidation()) {
+    summary << " best_validation=" << best->mean << " best_at_env_steps=" << best->env_steps;
+  }
   if (!options.output_dir.empty()) {
     std::ofstream(std::filesystem::path(options.output_dir) / "summary.txt")
         << summary.str() << '\n';
@@ -158,11 +163,13 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
   char line[256];
   if (result.solved) {
     std::snprintf(line, sizeof(line),
-                  "Solved at episode %lld (%lld env steps); mean of last 100 = %.1f after %lld "
-                  "episodes, %.1f s",
+                  "Solved at episode %lld (%lld env steps, %.1f s); mean of last 100 = %.1f after "
+                  "%lld episodes, %lld env steps, %.1f s",
                   static_cast<long long>(result.solved_at_episode),
-                  static_cast<long long>(result.solved_at_env_steps), result.mean100,
-                  static_cast<long long>(result.episodes), result.wall_seconds);
+                  static_cast<long long>(result.solved_at_env_steps),
+                  result.solved_at_wall_seconds, result.mean100,
+                  static_cast<long long>(result.episodes), static_cast<long long>(result.env_steps),
+                  result.wall_seconds);
   } else {
     std::snprintf(line, sizeof(line),
                   "%s after %lld episodes (%lld env steps, %.1f s); mean of last 100 = %.1f",
@@ -171,6 +178,15 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
                   result.wall_seconds, result.mean100);
   }
   std::cout << line << std::endl;
+  if (const lander::trainer::ValidationRow* best = result.history.BestValidation()) {
+    std::snprintf(line, sizeof(line),
+                  "Best validation: %.1f at %lld env steps (%zu validations, %lld env steps)",
+                  best->mean, static_cast<long long>(best->env_steps),
+                  result.history.validations().size(),
+                  static_cast<long long>(result.validation_env_steps));
+    std::cout << line << (result.best_path.empty() ? "" : "; policy: " + result.best_path)
+              << std::endl;
+  }
   if (!result.checkpoint_path.empty()) {
     std::cout << "Checkpoint: " << result.checkpoint_path << "  History: " << options.output_dir
               << "/{episodes,updates}.csv  Plot: " << options.output_dir << "/training.png"
@@ -216,6 +232,14 @@ int main(int argc, char** argv) {
                  "stop once the mean of the last 100 returns reaches --solved-threshold")
       ->capture_default_str();
   train->add_option("--solved-threshold", options.solved_threshold, "the solve rule's mean return")
+      ->capture_default_str();
+  train->add_option("--select-steps", options.select_steps,
+                    "env steps trained after the solve, validating the policy and keeping the "
+                    "best in best.bin (default: fast 98304, article 0; 0 = stop at the solve)");
+  train->add_option("--validate-every", options.validate_every, "updates between validations")
+      ->capture_default_str();
+  train->add_option("--validate-episodes", options.validate_episodes,
+                    "deterministic episodes (envs) per validation")
       ->capture_default_str();
   train->add_flag("--continuous", options.env.continuous,
                   "LunarLanderContinuous-v3 (2 throttles; fast preset)");

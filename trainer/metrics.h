@@ -20,6 +20,9 @@
 //   lander_trainer_env_failures_total           env errors recovered by re-making the envs
 //   lander_trainer_checkpoints_total            checkpoints written
 //   lander_trainer_solved                       1 once the solve rule has been met
+//   lander_trainer_validation_return            mean deterministic return, last validation
+//   lander_trainer_validation_return_best       the best of those (the policy in best.bin)
+//   lander_trainer_validations_total            validations run
 //
 // Thread-safety: setters may be called from any thread (prometheus-cpp metrics are atomic);
 // the exposer serves scrapes from its own threads.
@@ -61,6 +64,11 @@ class TrainerMetrics {
   void OnEnvFailure() { env_failures_->Increment(); }
   void OnCheckpoint() { checkpoints_->Increment(); }
   void OnSolved() { solved_->Set(1); }
+  void OnValidation(double mean, double best) {
+    validations_->Increment();
+    validation_return_->Set(mean);
+    validation_best_->Set(best);
+  }
 
  private:
   std::shared_ptr<prometheus::Registry> registry_;
@@ -82,6 +90,9 @@ class TrainerMetrics {
   prometheus::Counter* env_failures_;
   prometheus::Counter* checkpoints_;
   prometheus::Gauge* solved_;
+  prometheus::Gauge* validation_return_;
+  prometheus::Gauge* validation_best_;
+  prometheus::Counter* validations_;
 };
 
 }  // namespace lander::trainer

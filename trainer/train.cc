@@ -11,6 +11,7 @@
 #include <memory>
 #include <thread>
 
+#include "trainer/evaluate.h"
 #include "trainer/state_io.h"
 
 namespace lander::trainer {
@@ -44,6 +45,10 @@ Status Validate(const TrainOptions& o) {
         "preset for --continuous");
   }
   LANDER_RETURN_IF_ERROR(ValidateOptions(o.env));
+  if (o.validate_every < 1) return Status::InvalidArgument("--validate-every must be >= 1");
+  if (o.validate_episodes < 1 || o.validate_episodes > 1024) {
+    return Status::InvalidArgument("--validate-episodes must be in [1, 1024]");
+  }
   return Status::Ok();
 }
 
@@ -123,6 +128,8 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
   const int64_t max_steps = o.max_env_steps >= 0 ? o.max_env_steps : (article ? 0 : 1000000);
   const int64_t max_episodes = o.max_episodes >= 0 ? o.max_episodes : (article ? 3000 : 0);
   const int log_every = o.log_every >= 0 ? o.log_every : (article ? 10 : 100);
+  const int64_t select_steps =
+      o.select_steps >= 0 ? o.select_steps : (article ? 0 : kFastSelectSteps);
 
   std::unique_ptr<Algorithm> algorithm = MakeAlgorithm(o);
   if (!o.resume_from.empty()) {
@@ -132,18 +139,27 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
     updates = counters.value("updates", int64_t{0});
     generation = counters.value("generation", int64_t{0});
     previous_wall = counters.value("wall_seconds", 0.0);
+    result->solved_at_episode = counters.value("solved_at_episode", int64_t{0});
+    result->solved_at_env_steps = counters.value("solved_at_env_steps", int64_t{0});
+    result->solved_at_wall_seconds = counters.value("solved_at_wall_seconds", 0.0);
+    result->solved = result->solved_at_episode > 0;
+    result->validation_env_steps = counters.value("validation_env_steps", int64_t{0});
     LANDER_RETURN_IF_ERROR(history.FromJson(resumed.header["history"]));
     spdlog::info("resuming {} from {}: {} episodes, {} env steps, {} updates", o.preset,
                  o.resume_from, history.episodes().size(), env_steps, updates);
   }
   if (metrics != nullptr) {
     metrics->Restore(env_steps, static_cast<int64_t>(history.episodes().size()), updates);
+    if (result->solved) metrics->OnSolved();
   }
   if (!o.output_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(o.output_dir, ec);
     if (ec) return Status::Internal("cannot create " + o.output_dir + ": " + ec.message());
     result->checkpoint_path = (std::filesystem::path(o.output_dir) / kCheckpointFileName).string();
+    if (history.BestValidation() != nullptr) {
+      result->best_path = (std::filesystem::path(o.output_dir) / kBestCheckpointFileName).string();
+    }
   }
 
   auto solved_now = [&] {
@@ -151,8 +167,17 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
     const double mean = history.MeanOfLast(100);
     return article ? mean > o.solved_threshold : mean >= o.solved_threshold;
   };
-  auto save = [&]() -> Status {
-    if (result->checkpoint_path.empty()) return Status::Ok();
+  // The budget, or the selection phase that follows the solve, is spent.
+  auto finished = [&] {
+    if (o.stop_when_solved && result->solved &&
+        env_steps >= result->solved_at_env_steps + select_steps) {
+      return true;
+    }
+    if (max_steps > 0 && env_steps >= max_steps) return true;
+    return max_episodes > 0 && static_cast<int64_t>(history.episodes().size()) >= max_episodes;
+  };
+  auto save_to = [&](const std::string& path) -> Status {
+    if (path.empty()) return Status::Ok();
     Checkpoint c;
     c.header["format"] = "lander-train checkpoint";
     c.header["preset"] = o.preset;
@@ -164,11 +189,54 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
                             {"episodes", history.episodes().size()},
                             {"updates", updates},
                             {"generation", generation},
-                            {"wall_seconds", previous_wall + result->wall_seconds}};
+                            {"wall_seconds", previous_wall + result->wall_seconds},
+                            {"solved_at_episode", result->solved_at_episode},
+                            {"solved_at_env_steps", result->solved_at_env_steps},
+                            {"solved_at_wall_seconds", result->solved_at_wall_seconds},
+                            {"validation_env_steps", result->validation_env_steps}};
     c.header["history"] = history.ToJson();
     algorithm->Save(&c);
-    LANDER_RETURN_IF_ERROR(WriteCheckpoint(result->checkpoint_path, c));
+    LANDER_RETURN_IF_ERROR(WriteCheckpoint(path, c));
     if (metrics != nullptr) metrics->OnCheckpoint();
+    return Status::Ok();
+  };
+  auto save = [&] { return save_to(result->checkpoint_path); };
+
+  // Validates the current policy, and writes it to best.bin if it beats every earlier one.
+  // The validation envs are made on first use and again after an error.
+  std::unique_ptr<VectorEnv> validation_env;
+  auto validate = [&]() -> Status {
+    if (validation_env == nullptr) {
+      LANDER_RETURN_IF_ERROR(envs->Make(o.env, o.validate_episodes, &validation_env));
+    }
+    ValidationResult v;
+    const Status s = Validate(algorithm->agent(), o.validate_seed, validation_env.get(), &v);
+    if (!s.ok()) {
+      validation_env.reset();
+      return s;
+    }
+    result->validation_env_steps += v.env_steps;
+    const ValidationRow* before = history.BestValidation();
+    const bool best = before == nullptr || v.mean > before->mean;
+    history.AddValidation(
+        {.env_steps = env_steps, .updates = updates, .mean = v.mean, .stddev = v.stddev,
+         .min = v.min});
+    const double best_mean = history.BestValidation()->mean;
+    if (metrics != nullptr) metrics->OnValidation(v.mean, best_mean);
+    if (best && !o.output_dir.empty()) {
+      const std::string path =
+          (std::filesystem::path(o.output_dir) / kBestCheckpointFileName).string();
+      LANDER_RETURN_IF_ERROR(save_to(path));
+      result->best_path = path;
+    }
+    char buf[200];
+    std::snprintf(buf, sizeof(buf),
+                  "Validation at %lld env steps: %.1f +- %.1f (min %.1f) over %d deterministic "
+                  "episodes%s",
+                  static_cast<long long>(env_steps), v.mean, v.stddev, v.min, o.validate_episodes,
+                  best ? (o.output_dir.empty() ? ", the best so far" : ", the best so far: best.bin")
+                       : "");
+    out << buf << std::endl;
     return Status::Ok();
   };
 
@@ -199,9 +267,7 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
       result->interrupted = true;
       break;
     }
-    if (o.stop_when_solved && result->solved) break;
-    if (max_steps > 0 && env_steps >= max_steps) break;
-    if (max_episodes > 0 && static_cast<int64_t>(history.episodes().size()) >= max_episodes) break;
+    if (finished()) break;
 
     if (env == nullptr) {
       // (Re-)make the envs, backing off while the server is unreachable.
@@ -288,6 +354,7 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
         result->solved = true;
         result->solved_at_episode = row.episode;
         result->solved_at_env_steps = row.env_steps;
+        result->solved_at_wall_seconds = previous_wall + SecondsSince(start);
         if (metrics != nullptr) metrics->OnSolved();
       }
     }
@@ -297,6 +364,21 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
       have_update = true;
       history.AddUpdate(env_steps, r.update);
       if (metrics != nullptr) metrics->OnUpdate(r.update);
+    }
+    if (select_steps > 0 && result->solved) {
+      // From the solve on: at once, every validate_every updates, and at the very end.
+      const auto& done = history.validations();
+      if (done.empty() || updates - done.back().updates >= o.validate_every ||
+          (finished() && done.back().updates != updates)) {
+        const Status v = validate();
+        if (!v.ok()) {
+          if (!IsRetryable(v)) {
+            failure = v;
+            break;
+          }
+          spdlog::warn("validation skipped: {}", v.ToString());
+        }
+      }
     }
     if (SecondsSince(last_progress) >= o.progress_every_seconds) {
       progress_line(steps_per_second);

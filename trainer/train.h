@@ -4,6 +4,15 @@
 // makes the envs, iterates until the budget is spent, the task is solved or a stop is
 // requested, and keeps the history, metrics, log lines and checkpoints.
 //
+// Selection: a policy that has just met the solve rule (a mean over 100 *stochastic* episodes
+// spread over many updates) is good on average but uneven from one update to the next; its
+// deterministic return swings by +-25 between neighbouring updates. So once solved, the loop
+// keeps training for select_steps env steps and validates the policy every validate_every
+// updates (Validate: one deterministic episode on each of validate_episodes envs, the same
+// seeds every time); the best-validated policy is written to best.bin, which is what `eval`
+// should be given. checkpoint.bin is always the latest state (what --resume continues).
+// Validation episodes are not training steps: they are counted apart.
+//
 // Faults: an env error that a restart can cure (see IsRetryable) drops the iteration in
 // progress (its steps and episodes are not counted), logs one line, bumps
 // lander_trainer_env_failures_total, and re-makes the envs with exponential backoff (0.1 s
@@ -33,6 +42,10 @@ namespace lander::trainer {
 inline constexpr char kPresetFast[] = "fast";
 inline constexpr char kPresetArticle[] = "article";
 inline constexpr char kCheckpointFileName[] = "checkpoint.bin";
+inline constexpr char kBestCheckpointFileName[] = "best.bin";
+// The fast preset's selection phase (96 updates of 16 x 64 steps); chosen by measurement, see
+// README.md, "Selecting the policy".
+inline constexpr int64_t kFastSelectSteps = 98304;
 
 struct TrainOptions {
   std::string preset = kPresetFast;
@@ -48,6 +61,14 @@ struct TrainOptions {
   // as the article wrote it); at least 100 episodes must have finished.
   bool stop_when_solved = true;
   double solved_threshold = kRewardThreshold;
+  // Env steps trained after the solve while validating (see the top of this file); < 0 takes
+  // the preset's default (fast: kFastSelectSteps; article: 0, it stops where the article
+  // does); 0 = no validation, stop at the solve. Without stop_when_solved, validation runs
+  // from the solve to the end of the budget.
+  int64_t select_steps = -1;
+  int validate_every = 5;      // updates between validations
+  int validate_episodes = 32;  // envs (one episode each) per validation
+  uint64_t validate_seed = 20000;
   // Checkpoint, CSVs and plot go here; empty writes nothing.
   std::string output_dir;
   // Continue from this checkpoint: the preset, its settings, env options and seed come from
@@ -70,9 +91,12 @@ struct TrainResult {
   int64_t env_failures = 0;
   int64_t solved_at_episode = 0;  // 0 unless solved
   int64_t solved_at_env_steps = 0;
-  double wall_seconds = 0;  // this process's share of the run
+  double solved_at_wall_seconds = 0;  // run wall-clock (resumed parts included) at the solve
+  double wall_seconds = 0;            // this process's share of the run
+  int64_t validation_env_steps = 0;   // all validations of the run, not in env_steps
   double mean100 = 0;
   std::string checkpoint_path;  // empty if nothing was written
+  std::string best_path;        // best.bin, empty unless a validation wrote it
   History history;
 };
 

@@ -16,6 +16,7 @@
 #include "tests/support/metrics_scrape.h"
 #include "tests/trainer/fake_env.h"
 #include "trainer/evaluate.h"
+#include "trainer/state_io.h"
 
 namespace lander::trainer {
 namespace {
@@ -249,12 +250,111 @@ TEST_F(TrainTest, StopsWhenSolved) {
       {.episode_length = 5, .reward = [](double) { return 50.0; }});
   TrainOptions o = Tiny();
   o.max_env_steps = 0;
+  o.select_steps = 0;
   TrainResult r;
   ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
   EXPECT_TRUE(r.solved);
   EXPECT_EQ(r.solved_at_episode, 100);
   EXPECT_EQ(r.solved_at_env_steps, 5 * 100);  // 4 envs finish together every 5 steps
   EXPECT_EQ(r.env_steps, 2 * 256);            // it stops after that iteration
+  EXPECT_TRUE(r.history.validations().empty());
+  EXPECT_EQ(r.validation_env_steps, 0);
+}
+
+// The generous env again: solved in the 2nd update (at 500 env steps). Every episode pays 250
+// whatever the policy does, so each validation scores exactly 250 and the first one stays best.
+TEST_F(TrainTest, SelectionTrainsOnAfterTheSolveValidatingAndKeepsTheBest) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  std::unique_ptr<TrainerMetrics> metrics;
+  ASSERT_TRUE(TrainerMetrics::Serve("127.0.0.1:0", kPresetFast, &metrics).ok());
+  TrainOptions o = Tiny("run");
+  o.max_env_steps = 0;
+  o.select_steps = 700;  // ends in the first update past 500 + 700: the 5th
+  o.validate_every = 2;
+  o.validate_episodes = 3;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &generous, metrics.get(), nullptr, &r).ok());
+  EXPECT_EQ(r.solved_at_env_steps, 500);
+  EXPECT_EQ(r.env_steps, 5 * 256);  // validation steps are not training steps
+  // At the solve (update 2), two updates later (4), and at the end (5).
+  const auto& v = r.history.validations();
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_EQ(v[0].updates, 2);
+  EXPECT_EQ(v[1].updates, 4);
+  EXPECT_EQ(v[2].updates, 5);
+  EXPECT_EQ(v[2].env_steps, 5 * 256);
+  for (const ValidationRow& row : v) {
+    EXPECT_EQ(row.mean, 250.0);
+    EXPECT_EQ(row.stddev, 0.0);
+  }
+  EXPECT_EQ(r.validation_env_steps, 3 * 3 * 5);  // 3 validations x 3 envs x 5 steps
+  EXPECT_EQ(r.history.BestValidation(), &v[0]);  // ties keep the earlier policy
+
+  // best.bin holds the policy of update 2, checkpoint.bin the last state.
+  ASSERT_EQ(r.best_path, (dir_ / "run" / kBestCheckpointFileName).string());
+  Checkpoint best, last;
+  ASSERT_TRUE(ReadCheckpoint(r.best_path, &best).ok());
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &last).ok());
+  EXPECT_EQ(best.header["counters"]["updates"], 2);
+  EXPECT_EQ(last.header["counters"]["updates"], 5);
+  EXPECT_NE(best.tensors.at("actor/0/weight"), last.tensors.at("actor/0/weight"));
+  std::ifstream csv(dir_ / "run" / "validations.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "env_steps,updates,mean,stddev,min");
+  int rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 3);
+
+  std::string body;
+  ASSERT_TRUE(lander::testing::ScrapeMetrics(metrics->address(), &body).ok());
+  using lander::testing::FindSample;
+  EXPECT_EQ(FindSample(body, "lander_trainer_validations_total"), 3);
+  EXPECT_EQ(FindSample(body, "lander_trainer_validation_return"), 250);
+  EXPECT_EQ(FindSample(body, "lander_trainer_validation_return_best"), 250);
+}
+
+TEST_F(TrainTest, ValidationDoesNotChangeTraining) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double a) { return 40.0 + a; }});
+  TrainOptions plain = Tiny();
+  plain.stop_when_solved = false;
+  plain.select_steps = 0;
+  TrainOptions validated = plain;
+  validated.select_steps = 1;  // validates after every update from the solve to the budget's end
+  validated.validate_every = 1;
+  TrainResult a, b;
+  ASSERT_TRUE(Train(plain, &generous, nullptr, nullptr, &a).ok());
+  ASSERT_TRUE(Train(validated, &generous, nullptr, nullptr, &b).ok());
+  EXPECT_EQ(b.history.validations().size(), 5u);  // updates 2..6
+  ExpectSameHistory(a.history, b.history);
+}
+
+TEST_F(TrainTest, ResumeCarriesTheSolveAndTheValidationsOn) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  TrainOptions o = Tiny("run");
+  o.max_env_steps = 0;
+  o.select_steps = 300;  // stops after update 4 (1024 >= 800)
+  o.validate_every = 1;
+  o.validate_episodes = 2;
+  TrainResult a;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &a).ok());
+  ASSERT_EQ(a.env_steps, 4 * 256);
+  ASSERT_EQ(a.history.validations().size(), 3u);  // updates 2, 3, 4
+
+  o.resume_from = a.checkpoint_path;
+  o.select_steps = 1000;  // on to 500 + 1000: 6 updates
+  TrainResult b;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &b).ok());
+  EXPECT_TRUE(b.solved);
+  EXPECT_EQ(b.solved_at_episode, 100);  // not re-detected later in the resumed part
+  EXPECT_EQ(b.solved_at_env_steps, 500);
+  EXPECT_EQ(b.env_steps, 6 * 256);
+  EXPECT_EQ(b.history.validations().size(), 5u);
+  EXPECT_EQ(b.validation_env_steps, 5 * 2 * 5);
+  EXPECT_EQ(b.best_path, a.best_path);  // the earlier best still stands
 }
 
 TEST_F(TrainTest, PrintsTheArticleEpochLineAndProgress) {
@@ -318,6 +418,48 @@ TEST_F(TrainTest, MetricsAddressInUseIsAClearError) {
   const Status s = TrainerMetrics::Serve(first->address(), kPresetFast, &second);
   EXPECT_EQ(s.code(), StatusCode::kUnavailable);
   EXPECT_NE(s.message().find(first->address()), std::string::npos);
+}
+
+// Validate's env i is the lander of seed + i: its episodes are the first episodes Evaluate
+// plays with those seeds, deterministically.
+TEST_F(TrainTest, ValidatePlaysOneDeterministicEpisodePerEnvOnFixedSeeds) {
+  TrainResult r;
+  ASSERT_TRUE(Train(Tiny("run"), local_.get(), nullptr, nullptr, &r).ok());
+  Checkpoint c;
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &c).ok());
+  ActorCritic agent(c.header.at("policy").get<PolicySpec>());
+  ASSERT_TRUE(RestoreAgent(c, &agent).ok());
+
+  constexpr int kEnvs = 3;
+  constexpr uint64_t kSeed = 100;
+  std::vector<double> expected;
+  for (int i = 0; i < kEnvs; ++i) {
+    std::ostringstream ignored;
+    EvalResult one;
+    ASSERT_TRUE(Evaluate({.checkpoint = r.checkpoint_path,
+                          .episodes = 1,
+                          .deterministic = true,
+                          .seed = kSeed + i,
+                          .record = "",
+                          .out = &ignored},
+                         local_.get(), &one)
+                    .ok());
+    expected.push_back(one.returns[0]);
+  }
+  std::unique_ptr<VectorEnv> env;
+  ASSERT_TRUE(local_->Make(EnvOptions{}, kEnvs, &env).ok());
+  ValidationResult v, again;
+  ASSERT_TRUE(Validate(agent, kSeed, env.get(), &v).ok());
+  const ReturnStats want = SummarizeReturns(expected);
+  EXPECT_NEAR(v.mean, want.mean, 1e-9);
+  EXPECT_NEAR(v.stddev, want.stddev, 1e-9);
+  EXPECT_EQ(v.min, want.min);
+  EXPECT_EQ(v.max, want.max);
+  EXPECT_GE(v.env_steps, kEnvs * 2);
+  EXPECT_EQ(v.env_steps % kEnvs, 0);
+  ASSERT_TRUE(Validate(agent, kSeed, env.get(), &again).ok());  // same seeds, same landers
+  EXPECT_EQ(again.mean, v.mean);
+  EXPECT_EQ(again.env_steps, v.env_steps);
 }
 
 TEST_F(TrainTest, EvalPrintsEveryTestEpisodeAndASummary) {
