@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The README's main job. On a fresh Debian bookworm machine (as root, or with sudo) it installs
 # what the build needs, builds, starts lander-server on loopback, trains the lander against it
-# with the `fast` PPO preset until it is solved (mean of the last 100 returns >= 200), then
-# evaluates the checkpoint for 10 test episodes and records a few landings. The run's folder
-# (runs/<time>/) keeps checkpoint.bin, episodes.csv, updates.csv, training.png, landing.gif and
-# the server's log. Extra arguments go to `lander-train train` (e.g. --preset article,
+# with the `fast` PPO preset until it is solved (mean of the last 100 returns >= 200) and
+# through the selection phase after it, then evaluates the kept policy (best.bin) for 10 test
+# episodes and records a few landings. The run's folder (runs/<time>/) keeps best.bin,
+# checkpoint.bin, episodes.csv, updates.csv, validations.csv, training.png, landing.gif and the
+# server's log. Extra arguments go to `lander-train train` (e.g. --preset article,
 # --continuous, --seed 3); LANDER_PORT / LANDER_METRICS_PORT / LANDER_TRAIN_METRICS_PORT move
 # the ports (defaults 50051, 9464, 9465, all on 127.0.0.1).
 set -euo pipefail
@@ -40,7 +41,12 @@ echo "run.sh: lander-server is serving on $server_addr (log: $run_dir/server.log
 "$BUILD_DIR/trainer/lander-train" train --server "$server_addr" --output "$run_dir" \
   --metrics "127.0.0.1:${LANDER_TRAIN_METRICS_PORT:-9465}" "$@"
 
+# best.bin is the policy the selection phase kept; a run that never solved has only its last
+# state.
+policy="$run_dir/best.bin"
+[[ -f "$policy" ]] || policy="$run_dir/checkpoint.bin"
 "$BUILD_DIR/trainer/lander-train" eval --server "$server_addr" \
-  --checkpoint "$run_dir/checkpoint.bin" --episodes 10 --record "$run_dir/landing.gif"
+  --checkpoint "$policy" --episodes 10 --record "$run_dir/landing.gif"
 
-echo "run.sh: done; results in $run_dir (checkpoint.bin, episodes.csv, updates.csv, training.png, landing.gif)"
+echo "run.sh: done; results in $run_dir (best.bin, checkpoint.bin, episodes.csv, updates.csv," \
+  "validations.csv, training.png, landing.gif)"

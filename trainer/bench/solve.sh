@@ -2,8 +2,11 @@
 # Copyright 2026 The Lunar Lander Service Authors.
 #
 # The solve benchmark: for each seed, start a fresh lander-server on loopback, train with
-# lander-train against it until solved (or out of budget), then evaluate the final checkpoint
-# for 100 deterministic episodes on the same server. Prints one row per seed and a summary.
+# lander-train against it until solved (or out of budget) and through the selection phase that
+# follows, then evaluate the policy training kept (best.bin; checkpoint.bin if the run never
+# solved) for 100 deterministic episodes on the same server. Prints one row per seed and a
+# summary: steps, episodes and wall-clock to the solve, the run's total (selection included),
+# and the evaluation.
 #
 #   trainer/bench/solve.sh [--build DIR] [--preset fast|article] [--seeds "1 2 3 4 5"]
 #                          [--out DIR] [--eval-episodes 100] [-- extra lander-train flags]
@@ -68,7 +71,8 @@ field() { sed -n "s/.*\b$1=\([^ ]*\).*/\1/p" "$2"; }
 
 printf "%s preset, %s deterministic eval episodes, machine: %s cores (%s)\n" "$preset" \
   "$eval_episodes" "$(nproc)" "$(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)"
-printf "%-5s %-7s %9s %11s %9s %22s\n" seed solved episodes "env steps" "wall s" "eval mean +- std"
+printf "%-5s %-7s %9s %11s %7s | %11s %7s %10s | %20s\n" seed solved episodes "env steps" \
+  "wall s" "total steps" "total s" "best val" "eval mean +- std"
 rows="$out/rows.txt"
 : >"$rows"
 for seed in $seeds; do
@@ -77,7 +81,9 @@ for seed in $seeds; do
   start_server "$dir/server"
   "$train_bin" train --server "$address" --preset "$preset" --seed "$seed" --output "$dir" \
     --metrics off --progress-every 10 "${extra[@]}" >"$dir/train.log" 2>"$dir/train.err"
-  "$train_bin" eval --server "$address" --checkpoint "$dir/checkpoint.bin" \
+  policy="$dir/best.bin"
+  [[ -f "$policy" ]] || policy="$dir/checkpoint.bin"
+  "$train_bin" eval --server "$address" --checkpoint "$policy" \
     --episodes "$eval_episodes" --deterministic >"$dir/eval.log" 2>"$dir/eval.err"
   stop_server
   s="$dir/summary.txt"
@@ -89,14 +95,20 @@ for seed in $seeds; do
     episodes=$(field episodes "$s")
     steps=$(field env_steps "$s")
   fi
-  wall=$(field wall_seconds "$s")
+  wall=$(field solved_at_wall_seconds "$s")
+  [[ "$solved" == 1 ]] || wall=$(field wall_seconds "$s")
+  total_steps=$(field env_steps "$s")
+  total_wall=$(field wall_seconds "$s")
+  best=$(field best_validation "$s")
+  [[ -z "$best" ]] || best=$(printf "%.1f" "$best")
   total_episodes=$(field episodes "$s")
   eval_line=$(tail -1 "$dir/eval.log")
   eval_mean=$(sed -n 's/.*episodes: \([-0-9.]*\) +- \([0-9.]*\).*/\1/p' <<<"$eval_line")
   eval_std=$(sed -n 's/.*episodes: \([-0-9.]*\) +- \([0-9.]*\).*/\2/p' <<<"$eval_line")
-  printf "%-5s %-7s %9s %11s %9.1f %14.1f +- %5.1f\n" "$seed" "$([[ $solved == 1 ]] && echo yes || echo no)" \
-    "$episodes" "$steps" "$wall" "$eval_mean" "$eval_std"
-  echo "$seed $solved $episodes $steps $wall $eval_mean $total_episodes" >>"$rows"
+  printf "%-5s %-7s %9s %11s %7.1f | %11s %7.1f %10s | %12.1f +- %5.1f\n" "$seed" \
+    "$([[ $solved == 1 ]] && echo yes || echo no)" "$episodes" "$steps" "$wall" "$total_steps" \
+    "$total_wall" "${best:--}" "$eval_mean" "$eval_std"
+  echo "$seed $solved $episodes $steps $wall $eval_mean $total_episodes $total_wall" >>"$rows"
 done
 
 awk -v preset="$preset" '
@@ -105,10 +117,11 @@ awk -v preset="$preset" '
     return n % 2 ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
   }
   { n++; solved += $2; steps[n] = $4; wall[n] = $5; ev[n] = $6; evsum += $6;
-    if ($4 > worst) worst = $4; eps += $7; wallsum += $5 }
+    if ($4 > worst) worst = $4; eps += $7; wallsum += $8; total[n] = $8 }
   END {
-    printf "solved %d/%d; env steps to solve: median %d, worst %d; wall-clock: median %.1f s; " \
-           "eval mean (all seeds) %.1f\n", solved, n, median(steps, n), worst, median(wall, n), evsum / n
+    printf "solved %d/%d; env steps to solve: median %d, worst %d; wall-clock to solve: median " \
+           "%.1f s (whole run, selection included: median %.1f s); eval mean (all seeds) %.1f\n",
+           solved, n, median(steps, n), worst, median(wall, n), median(total, n), evsum / n
     if (eps > 0) printf "wall-clock per 1,000 episodes: %.1f s\n", 1000 * wallsum / eps
   }' "$rows"
 echo "runs, logs and plots: $out"
