@@ -61,6 +61,10 @@ services:
       - --envs=${LANDER_TRAIN_ENVS:-16}
       - --steps=${LANDER_TRAIN_STEPS:-1000000}
       - --stop-when-solved=${LANDER_TRAIN_STOP_WHEN_SOLVED:-false}
+      # Past the solve every validation keeps the best policy in best.bin; over a whole 1M-step
+      # budget every 25 updates keeps validation (32 envs to the end of an episode) from costing
+      # more than the training itself.
+      - --validate-every=${LANDER_TRAIN_VALIDATE_EVERY:-25}
       - --retry-timeout=${LANDER_TRAIN_RETRY_TIMEOUT:-300}
       - --metrics=0.0.0.0:9465
       - --output=/home/lander/runs/compose
