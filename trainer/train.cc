@@ -205,6 +205,8 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
   // Validates the current policy, and writes it to best.bin if it beats every earlier one.
   // The validation envs are made on first use and again after an error.
   std::unique_ptr<VectorEnv> validation_env;
+  int64_t last_validation_attempt = -1;  // updates at the last try, whether or not it worked
+  bool validation_off = false;           // after an error retrying cannot cure
   auto validate = [&]() -> Status {
     if (validation_env == nullptr) {
       LANDER_RETURN_IF_ERROR(envs->Make(o.env, o.validate_episodes, &validation_env));
@@ -365,18 +367,22 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
       history.AddUpdate(env_steps, r.update);
       if (metrics != nullptr) metrics->OnUpdate(r.update);
     }
-    if (select_steps > 0 && result->solved) {
-      // From the solve on: at once, every validate_every updates, and at the very end.
+    if (select_steps > 0 && result->solved && !validation_off) {
+      // From the solve on: at once, every validate_every updates, and at the very end. A
+      // failed validation costs the run its score, not its training.
       const auto& done = history.validations();
-      if (done.empty() || updates - done.back().updates >= o.validate_every ||
-          (finished() && done.back().updates != updates)) {
+      const int64_t last = std::max(last_validation_attempt, done.empty() ? -1 : done.back().updates);
+      if (last < 0 || updates - last >= o.validate_every || (finished() && last != updates)) {
+        last_validation_attempt = updates;
         const Status v = validate();
-        if (!v.ok()) {
-          if (!IsRetryable(v)) {
-            failure = v;
-            break;
-          }
-          spdlog::warn("validation skipped: {}", v.ToString());
+        if (!v.ok() && IsRetryable(v)) {
+          spdlog::warn("validation at {} env steps skipped ({}); the next one is due in {} updates",
+                       env_steps, v.ToString(), o.validate_every);
+        } else if (!v.ok()) {
+          validation_off = true;
+          spdlog::error("validation failed ({}); training goes on without validating{}", v.ToString(),
+                        result->best_path.empty() ? ", so no best.bin is written"
+                                                  : "; best.bin keeps the best so far");
         }
       }
     }

@@ -315,6 +315,48 @@ TEST_F(TrainTest, SelectionTrainsOnAfterTheSolveValidatingAndKeepsTheBest) {
   EXPECT_EQ(FindSample(body, "lander_trainer_validation_return_best"), 250);
 }
 
+// Makes envs from `inner` except vectors of `refused_size` envs, which fail with `code`.
+class RefusingFactory final : public EnvFactory {
+ public:
+  RefusingFactory(EnvFactory* inner, int refused_size, StatusCode code)
+      : inner_(inner), refused_size_(refused_size), code_(code) {}
+  Status Make(const EnvOptions& options, int num_envs, std::unique_ptr<VectorEnv>* out) override {
+    if (num_envs == refused_size_) {
+      ++refusals_;
+      return Status(code_, "scripted refusal");
+    }
+    return inner_->Make(options, num_envs, out);
+  }
+  std::string Describe() const override { return "refusing"; }
+  int refusals() const { return refusals_; }
+
+ private:
+  EnvFactory* inner_;
+  int refused_size_;
+  StatusCode code_;
+  int refusals_ = 0;
+};
+
+TEST_F(TrainTest, ValidationErrorsCostTheScoreNotTheTraining) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  for (StatusCode code : {StatusCode::kResourceExhausted, StatusCode::kPermissionDenied}) {
+    RefusingFactory refusing(&generous, /*refused_size=*/3, code);
+    TrainOptions o = Tiny("run");
+    o.max_env_steps = 0;
+    o.select_steps = 700;
+    o.validate_every = 1;
+    o.validate_episodes = 3;
+    TrainResult r;
+    ASSERT_TRUE(Train(o, &refusing, nullptr, nullptr, &r).ok()) << static_cast<int>(code);
+    EXPECT_EQ(r.env_steps, 5 * 256);  // the selection phase ran its course
+    EXPECT_TRUE(r.history.validations().empty());
+    EXPECT_TRUE(r.best_path.empty());
+    // Retryable: tried at each due update (2..5); otherwise given up after the first.
+    EXPECT_EQ(refusing.refusals(), code == StatusCode::kResourceExhausted ? 4 : 1);
+  }
+}
+
 TEST_F(TrainTest, ValidationDoesNotChangeTraining) {
   testing::ScriptedEnvFactory generous(
       {.episode_length = 5, .reward = [](double a) { return 40.0 + a; }});
