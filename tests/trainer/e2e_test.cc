@@ -263,6 +263,42 @@ TEST_F(TrainerE2eTest, CliTrainsEvaluatesAndResumes) {
       << ReadFile(dir_ / "corrupt.out.err");
 }
 
+// The README's flow with every default: train against a fresh server until solved and through
+// the selection phase, then evaluate the kept policy. Seed 1 solves at 127,840 env steps; the
+// whole run takes about 15 s on 2 cores.
+TEST_F(TrainerE2eTest, CliSolvesWithTheDefaultsAndKeepsAPolicyThatLands) {
+  const fs::path run = dir_ / "run";
+  {
+    Child child(Cli({"train", "--server", server_->grpc_address(), "--output", run.string(),
+                     "--metrics", "off", "--progress-every", "5"}),
+                dir_ / "train.out");
+    ASSERT_TRUE(child.started());
+    ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "train.out.err");
+  }
+  const std::string out = ReadFile(dir_ / "train.out");
+  EXPECT_NE(out.find("Solved at episode"), std::string::npos) << out;
+  EXPECT_NE(out.find("Best validation: "), std::string::npos) << out;
+  for (const char* f : {"best.bin", "checkpoint.bin", "episodes.csv", "updates.csv",
+                        "validations.csv", "training.png"}) {
+    EXPECT_TRUE(fs::exists(run / f)) << f;
+  }
+  const std::string summary = ReadFile(run / "summary.txt");
+  EXPECT_NE(summary.find("solved=1"), std::string::npos) << summary;
+
+  {
+    Child child(Cli({"eval", "--server", server_->grpc_address(), "--checkpoint",
+                     (run / "best.bin").string(), "--episodes", "20", "--deterministic"}),
+                dir_ / "eval.out");
+    ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "eval.out.err");
+  }
+  const std::string eval = ReadFile(dir_ / "eval.out");
+  const std::string key = "Mean reward over 20 deterministic episodes: ";
+  const size_t at = eval.find(key);
+  ASSERT_NE(at, std::string::npos) << eval;
+  const double mean = std::stod(eval.substr(at + key.size()));
+  EXPECT_GE(mean, 200.0) << eval;
+}
+
 TEST_F(TrainerE2eTest, CtrlCSavesACheckpointAndExitsCleanly) {
   const fs::path run = dir_ / "run";
   Child child(Cli({"train", "--server", server_->grpc_address(), "--envs", "4", "--rollout-steps",
