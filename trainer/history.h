@@ -6,8 +6,8 @@
 // gnuplot (pngcairo): returns per episode with their mean of 100 above, policy and value
 // losses per update below, like the article's figure.
 //
-// Files in the output folder: episodes.csv, updates.csv, validations.csv (if any), training.gp (the gnuplot script, kept
-// so the plot can be redrawn or restyled), training.png.
+// Files in the output folder: episodes.csv, updates.csv, validations.csv (if any), training.gp (the
+// gnuplot script, kept so the plot can be redrawn or restyled), training.png.
 //
 // Thread-safety: none; owned by the training thread.
 

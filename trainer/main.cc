@@ -166,10 +166,9 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
                   "Solved at episode %lld (%lld env steps, %.1f s); mean of last 100 = %.1f after "
                   "%lld episodes, %lld env steps, %.1f s",
                   static_cast<long long>(result.solved_at_episode),
-                  static_cast<long long>(result.solved_at_env_steps),
-                  result.solved_at_wall_seconds, result.mean100,
-                  static_cast<long long>(result.episodes), static_cast<long long>(result.env_steps),
-                  result.wall_seconds);
+                  static_cast<long long>(result.solved_at_env_steps), result.solved_at_wall_seconds,
+                  result.mean100, static_cast<long long>(result.episodes),
+                  static_cast<long long>(result.env_steps), result.wall_seconds);
   } else {
     std::snprintf(line, sizeof(line),
                   "%s after %lld episodes (%lld env steps, %.1f s); mean of last 100 = %.1f",
@@ -238,8 +237,9 @@ int main(int argc, char** argv) {
                     "best in best.bin (default: fast 98304, article 0; 0 = stop at the solve)");
   train->add_option("--validate-every", options.validate_every, "updates between validations")
       ->capture_default_str();
-  train->add_option("--validate-episodes", options.validate_episodes,
-                    "deterministic episodes (envs) per validation")
+  train
+      ->add_option("--validate-episodes", options.validate_episodes,
+                   "deterministic episodes (envs) per validation")
       ->capture_default_str();
   train->add_flag("--continuous", options.env.continuous,
                   "LunarLanderContinuous-v3 (2 throttles; fast preset)");

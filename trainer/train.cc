@@ -220,9 +220,11 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
     result->validation_env_steps += v.env_steps;
     const ValidationRow* before = history.BestValidation();
     const bool best = before == nullptr || v.mean > before->mean;
-    history.AddValidation(
-        {.env_steps = env_steps, .updates = updates, .mean = v.mean, .stddev = v.stddev,
-         .min = v.min});
+    history.AddValidation({.env_steps = env_steps,
+                           .updates = updates,
+                           .mean = v.mean,
+                           .stddev = v.stddev,
+                           .min = v.min});
     const double best_mean = history.BestValidation()->mean;
     if (metrics != nullptr) metrics->OnValidation(v.mean, best_mean);
     if (best && !o.output_dir.empty()) {
@@ -232,12 +234,12 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
       result->best_path = path;
     }
     char buf[200];
-    std::snprintf(buf, sizeof(buf),
-                  "Validation at %lld env steps: %.1f +- %.1f (min %.1f) over %d deterministic "
-                  "episodes%s",
-                  static_cast<long long>(env_steps), v.mean, v.stddev, v.min, o.validate_episodes,
-                  best ? (o.output_dir.empty() ? ", the best so far" : ", the best so far: best.bin")
-                       : "");
+    std::snprintf(
+        buf, sizeof(buf),
+        "Validation at %lld env steps: %.1f +- %.1f (min %.1f) over %d deterministic "
+        "episodes%s",
+        static_cast<long long>(env_steps), v.mean, v.stddev, v.min, o.validate_episodes,
+        best ? (o.output_dir.empty() ? ", the best so far" : ", the best so far: best.bin") : "");
     out << buf << std::endl;
     return Status::Ok();
   };
@@ -371,7 +373,8 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
       // From the solve on: at once, every validate_every updates, and at the very end. A
       // failed validation costs the run its score, not its training.
       const auto& done = history.validations();
-      const int64_t last = std::max(last_validation_attempt, done.empty() ? -1 : done.back().updates);
+      const int64_t last =
+          std::max(last_validation_attempt, done.empty() ? -1 : done.back().updates);
       if (last < 0 || updates - last >= o.validate_every || (finished() && last != updates)) {
         last_validation_attempt = updates;
         const Status v = validate();
@@ -380,7 +383,8 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
                        env_steps, v.ToString(), o.validate_every);
         } else if (!v.ok()) {
           validation_off = true;
-          spdlog::error("validation failed ({}); training goes on without validating{}", v.ToString(),
+          spdlog::error("validation failed ({}); training goes on without validating{}",
+                        v.ToString(),
                         result->best_path.empty() ? ", so no best.bin is written"
                                                   : "; best.bin keeps the best so far");
         }
