@@ -203,20 +203,16 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
   auto save = [&] { return save_to(result->checkpoint_path); };
 
   // Validates the current policy, and writes it to best.bin if it beats every earlier one.
-  // The validation envs are made on first use and again after an error.
-  std::unique_ptr<VectorEnv> validation_env;
+  // The envs live for one validation only: between validations (seconds to minutes) the
+  // trainer holds no more of a shared server's capacity than its training envs.
   int64_t last_validation_attempt = -1;  // updates at the last try, whether or not it worked
   bool validation_off = false;           // after an error retrying cannot cure
   auto validate = [&]() -> Status {
-    if (validation_env == nullptr) {
-      LANDER_RETURN_IF_ERROR(envs->Make(o.env, o.validate_episodes, &validation_env));
-    }
+    std::unique_ptr<VectorEnv> validation_env;
+    LANDER_RETURN_IF_ERROR(envs->Make(o.env, o.validate_episodes, &validation_env));
     ValidationResult v;
-    const Status s = Validate(algorithm->agent(), o.validate_seed, validation_env.get(), &v);
-    if (!s.ok()) {
-      validation_env.reset();
-      return s;
-    }
+    LANDER_RETURN_IF_ERROR(Validate(algorithm->agent(), o.validate_seed, validation_env.get(), &v));
+    validation_env.reset();
     result->validation_env_steps += v.env_steps;
     const ValidationRow* before = history.BestValidation();
     const bool best = before == nullptr || v.mean > before->mean;

@@ -273,9 +273,15 @@ spread() {
   done
   echo "$busy $total$line"
 }
-read -r busy total placement <<<"$(spread)"
+# Once solved, the trainer also opens one vector of validation envs ($streams more sessions)
+# for a moment every 25 updates; wait for a reading without it.
+training_sessions_only() {
+  read -r busy total placement <<<"$(spread 2>/dev/null)"
+  ((total == streams))
+}
+wait_until 60 "exactly the trainer's $streams training sessions on the replicas" \
+  training_sessions_only
 log "sessions per replica:$placement"
-((total == streams)) || die "expected $streams live sessions over the replicas, found $total"
 ((busy >= 2)) || die "all $streams session streams landed on one replica ($placement);" \
   "round-robin over dns:///server:50051 should spread them"
 log "ok: $streams sessions on $busy replicas"
@@ -295,10 +301,10 @@ wait_until 120 "the trainer to notice the lost replica (lander_trainer_env_failu
   eval 'trainer_alive && trainer_metric_at_least lander_trainer_env_failures_total 1'
 wait_until 120 "the trainer to carry on (3 more updates) on the remaining replicas" \
   eval "trainer_alive && trainer_metric_at_least lander_trainer_updates_total $((before + 3))"
-read -r busy total placement <<<"$(spread 2>/dev/null)"
+wait_until 60 "the trainer's $streams training sessions, all on the remaining replicas" \
+  training_sessions_only
 log "ok: trainer recovered, update $before -> $(metric_of "$trainer_metrics" lander_trainer_updates_total);" \
   "sessions now:$placement"
-((total == streams)) || die "after the failover expected $streams live sessions, found $total"
 
 # ---- 5. the bounded run ends by itself ----------------------------------------------
 wait_until 600 "the trainer to spend its budget of $train_steps steps and exit" container_exited "$trainer"
