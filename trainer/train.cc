@@ -204,9 +204,12 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
 
   // Validates the current policy, and writes it to best.bin if it beats every earlier one.
   // The envs live for one validation only: between validations (seconds to minutes) the
-  // trainer holds no more of a shared server's capacity than its training envs.
-  int64_t last_validation_attempt = -1;  // updates at the last try, whether or not it worked
-  bool validation_off = false;           // after an error retrying cannot cure
+  // trainer holds no more of a shared server's capacity than its training envs. Errors are
+  // the envs'; a best.bin that cannot be written is warned about, as checkpoints are.
+  // Updates at the last try, whether or not it worked (a resumed run carries on its schedule).
+  int64_t last_validation_attempt =
+      history.validations().empty() ? -1 : history.validations().back().updates;
+  bool validation_off = false;  // after an error retrying cannot cure
   auto validate = [&]() -> Status {
     std::unique_ptr<VectorEnv> validation_env;
     LANDER_RETURN_IF_ERROR(envs->Make(o.env, o.validate_episodes, &validation_env));
@@ -223,19 +226,24 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
                            .min = v.min});
     const double best_mean = history.BestValidation()->mean;
     if (metrics != nullptr) metrics->OnValidation(v.mean, best_mean);
+    bool written = false;
     if (best && !o.output_dir.empty()) {
       const std::string path =
           (std::filesystem::path(o.output_dir) / kBestCheckpointFileName).string();
-      LANDER_RETURN_IF_ERROR(save_to(path));
-      result->best_path = path;
+      const Status saved = save_to(path);
+      if (saved.ok()) {
+        result->best_path = path;
+        written = true;
+      } else {
+        spdlog::warn("{} not written: {}", kBestCheckpointFileName, saved.ToString());
+      }
     }
     char buf[200];
-    std::snprintf(
-        buf, sizeof(buf),
-        "Validation at %lld env steps: %.1f +- %.1f (min %.1f) over %d deterministic "
-        "episodes%s",
-        static_cast<long long>(env_steps), v.mean, v.stddev, v.min, o.validate_episodes,
-        best ? (o.output_dir.empty() ? ", the best so far" : ", the best so far: best.bin") : "");
+    std::snprintf(buf, sizeof(buf),
+                  "Validation at %lld env steps: %.1f +- %.1f (min %.1f) over %d deterministic "
+                  "episodes%s",
+                  static_cast<long long>(env_steps), v.mean, v.stddev, v.min, o.validate_episodes,
+                  best ? (written ? ", the best so far: best.bin" : ", the best so far") : "");
     out << buf << std::endl;
     return Status::Ok();
   };
@@ -368,9 +376,7 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
     if (select_steps > 0 && result->solved && !validation_off) {
       // From the solve on: at once, every validate_every updates, and at the very end. A
       // failed validation costs the run its score, not its training.
-      const auto& done = history.validations();
-      const int64_t last =
-          std::max(last_validation_attempt, done.empty() ? -1 : done.back().updates);
+      const int64_t last = last_validation_attempt;  // -1: none yet
       if (last < 0 || updates - last >= o.validate_every || (finished() && last != updates)) {
         last_validation_attempt = updates;
         const Status v = validate();
