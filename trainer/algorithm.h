@@ -37,6 +37,17 @@ struct UpdateStats {
   double explained_variance = 0;
   double learning_rate = 0;
   double grad_norm = 0;  // before clipping
+
+  // Turns the per-step sums of the losses, entropy, KL, clip fraction and gradient norm into
+  // means over `steps` optimiser steps (explained variance and learning rate are per update).
+  void AverageOver(double steps) {
+    policy_loss /= steps;
+    value_loss /= steps;
+    entropy /= steps;
+    approx_kl /= steps;
+    clip_fraction /= steps;
+    grad_norm /= steps;
+  }
 };
 
 struct IterationResult {

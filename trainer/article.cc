@@ -122,12 +122,7 @@ UpdateStats ArticlePpo::Update() {
     stats.approx_kl += surrogate.approx_kl;
     stats.clip_fraction += surrogate.clip_fraction;
   }
-  const double steps = config_.ppo_steps;
-  stats.policy_loss /= steps;
-  stats.value_loss /= steps;
-  stats.entropy /= steps;
-  stats.approx_kl /= steps;
-  stats.clip_fraction /= steps;
+  stats.AverageOver(config_.ppo_steps);  // grad_norm stays 0: the article does not clip
   return stats;
 }
 

@@ -254,12 +254,7 @@ UpdateStats FastPpo::Update() {
       ++count;
     }
   }
-  stats.policy_loss /= count;
-  stats.value_loss /= count;
-  stats.entropy /= count;
-  stats.approx_kl /= count;
-  stats.clip_fraction /= count;
-  stats.grad_norm /= count;
+  stats.AverageOver(count);
   return stats;
 }
 
