@@ -69,24 +69,24 @@ Status LanderClient::Reset(const VectorHandle& vector, const ResetArgs& args, Ve
 Status LanderClient::StepDiscrete(const VectorHandle& vector, std::span<const int32_t> actions,
                                   VectorStep* out) {
   v1::StepRequest request;
-  request.set_vector_id(vector.vector_id);
   wire::SetDiscreteActions(actions, &request);
-  v1::StepResponse response;
-  grpc::ClientContext context;
-  Prepare(&context);
-  LANDER_RETURN_IF_ERROR(wire::FromGrpc(stub_->Step(&context, request, &response)));
-  return wire::FromProto(response, vector.num_envs, out);
+  return SendStep(vector, &request, out);
 }
 
 Status LanderClient::StepContinuous(const VectorHandle& vector, std::span<const float> actions,
                                     VectorStep* out) {
   v1::StepRequest request;
-  request.set_vector_id(vector.vector_id);
   wire::SetContinuousActions(actions, &request);
+  return SendStep(vector, &request, out);
+}
+
+Status LanderClient::SendStep(const VectorHandle& vector, v1::StepRequest* request,
+                              VectorStep* out) {
+  request->set_vector_id(vector.vector_id);
   v1::StepResponse response;
   grpc::ClientContext context;
   Prepare(&context);
-  LANDER_RETURN_IF_ERROR(wire::FromGrpc(stub_->Step(&context, request, &response)));
+  LANDER_RETURN_IF_ERROR(wire::FromGrpc(stub_->Step(&context, *request, &response)));
   return wire::FromProto(response, vector.num_envs, out);
 }
 

@@ -65,6 +65,8 @@ class LanderClient {
 
  private:
   void Prepare(grpc::ClientContext* context) const;
+  // The Step RPC shared by StepDiscrete and StepContinuous, `request` holding the actions.
+  Status SendStep(const VectorHandle& vector, v1::StepRequest* request, VectorStep* out);
 
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::LanderService::Stub> stub_;
