@@ -9,7 +9,7 @@
 #
 # Every published port binds to ${LANDER_BIND} (127.0.0.1 unless set); a port variable of 0
 # publishes on an ephemeral port (`docker-compose port SERVICE PORT` tells which).
-# More in README.md, "Containers".
+# More in docs/docker.md.
 version: "2.4"
 
 x-build: &build

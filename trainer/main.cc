@@ -2,7 +2,7 @@
 //
 // lander-train: trains a PPO agent on LunarLander-v3 against lander-server (or in-process),
 // and evaluates checkpoints. `lander-train --help` and `lander-train train --help` list the
-// flags; README.md ("The trainer") explains them.
+// flags; docs/trainer.md explains them.
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>

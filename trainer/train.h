@@ -44,7 +44,7 @@ inline constexpr char kPresetArticle[] = "article";
 inline constexpr char kCheckpointFileName[] = "checkpoint.bin";
 inline constexpr char kBestCheckpointFileName[] = "best.bin";
 // The fast preset's selection phase (96 updates of 16 x 64 steps); chosen by measurement, see
-// README.md, "Selecting the policy".
+// docs/trainer.md, "Selecting the policy".
 inline constexpr int64_t kFastSelectSteps = 98304;
 
 struct TrainOptions {

@@ -4,7 +4,7 @@
 // 600 x 400 RGB, sky black above the terrain, ground white, the two yellow flags, the lander and
 // its legs in Gymnasium's purples, and the engine particles fading with their ttl, anti-aliased
 // with Cairo where pygame anti-aliases (outlines) and pixel-exact where it does not (particles,
-// flag poles). Fidelity figures against Gymnasium's own frames: README.md, "Frames and recordings".
+// flag poles). Fidelity figures against Gymnasium's own frames: docs/render.md, "Fidelity".
 //
 // Thread-safety: one thread at a time per FrameRenderer (it reuses one Cairo surface). Distinct
 // renderers may draw distinct envs concurrently.

@@ -4,7 +4,7 @@
 // 1000-step TimeLimit) on Box2D 2.4.1, with NumPy-exact seeding: the same seed gives the same
 // terrain, initial push, wind offsets and engine dispersion as Gymnasium. The physics engine is
 // 2.4.1 rather than the 2.3 snapshot Gymnasium bundles, so trajectories agree closely for the
-// first steps of flight and statistically after contacts (see README, "Fidelity").
+// first steps of flight and statistically after contacts (see docs/simulator.md, "Fidelity").
 //
 // Thread-safety: an env is used by one thread at a time. Distinct envs may be stepped in
 // parallel from different threads.

@@ -3,7 +3,7 @@
 // Fidelity to Gymnasium's own LunarLander-v3, replaying its recorded episodes (same options,
 // seeds and actions). Everything the RNG decides must match exactly; the physics runs on
 // Box2D 2.4.1 instead of Gymnasium's 2.3 snapshot, so observations are held to the tightest
-// tolerances measured on it (README, "Fidelity"), and drift after contacts is expected.
+// tolerances measured on it (docs/simulator.md, "Fidelity"), and drift after contacts is expected.
 
 #include <gtest/gtest.h>
 

@@ -3,7 +3,8 @@
 // Replays episodes recorded from Gymnasium's own LunarLander-v3 (the JSONL format of
 // tests/data/lunar_lander_v3_episodes.jsonl) through this port, with the same options, seed and
 // actions, and measures how far the two drift apart. Shared by `lander-sim replay` and the
-// fidelity tests, so the README's figures and the tests' assertions come from one computation.
+// fidelity tests, so the figures in docs/simulator.md and the tests' assertions come from one
+// computation.
 
 #ifndef LANDER_SIM_TOOLS_REPLAY_H_
 #define LANDER_SIM_TOOLS_REPLAY_H_
