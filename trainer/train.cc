@@ -34,7 +34,8 @@ std::unique_ptr<Algorithm> MakeAlgorithm(const TrainOptions& o) {
   return std::make_unique<FastPpo>(o.fast, o.env.continuous, o.seed);
 }
 
-Status Validate(const TrainOptions& o) {
+// INVALID_ARGUMENT for options no preset can train with.
+Status CheckOptions(const TrainOptions& o) {
   if (o.preset != kPresetFast && o.preset != kPresetArticle) {
     return Status::InvalidArgument("unknown preset '" + o.preset + "' (fast or article)");
   }
@@ -108,328 +109,455 @@ Status SettingsFromCheckpoint(const Checkpoint& checkpoint, TrainOptions* option
   return Status::Ok();
 }
 
-Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* metrics,
-             const std::atomic<bool>* stop, TrainResult* result) {
-  *result = TrainResult();
-  TrainOptions o = requested;
-  std::ostream& out = o.out != nullptr ? *o.out : std::cout;
+namespace {
 
-  // Fresh or resumed state.
-  Checkpoint resumed;
-  int64_t env_steps = 0, updates = 0, generation = 0;
-  double previous_wall = 0;
-  History& history = result->history;
-  if (!o.resume_from.empty()) {
-    LANDER_RETURN_IF_ERROR(ReadCheckpoint(o.resume_from, &resumed));
-    LANDER_RETURN_IF_ERROR(SettingsFromCheckpoint(resumed, &o));
-  }
-  LANDER_RETURN_IF_ERROR(Validate(o));
-  const bool article = o.preset == kPresetArticle;
-  const int64_t max_steps = o.max_env_steps >= 0 ? o.max_env_steps : (article ? 0 : 1000000);
-  const int64_t max_episodes = o.max_episodes >= 0 ? o.max_episodes : (article ? 3000 : 0);
-  const int log_every = o.log_every >= 0 ? o.log_every : (article ? 10 : 100);
-  const int64_t select_steps =
-      o.select_steps >= 0 ? o.select_steps : (article ? 0 : kFastSelectSteps);
+// One call of Train: the state its phases share, and one method per phase. The loop (Run)
+// reads as the phases in order: make envs if there are none, one iteration, its bookkeeping,
+// validation, progress and checkpoints; then the final files. Not thread-safe (one run, the
+// calling thread); `stop_` is only read.
+class TrainingRun {
+ public:
+  TrainingRun(const TrainOptions& options, EnvFactory* envs, TrainerMetrics* metrics,
+              const std::atomic<bool>* stop, TrainResult* result)
+      : o_(options),
+        out_(options.out != nullptr ? *options.out : std::cout),
+        envs_(envs),
+        metrics_(metrics),
+        stop_(stop),
+        result_(result),
+        history_(result->history) {}
 
-  std::unique_ptr<Algorithm> algorithm = MakeAlgorithm(o);
-  if (!o.resume_from.empty()) {
-    LANDER_RETURN_IF_ERROR(algorithm->Restore(resumed));
-    const nlohmann::json& counters = resumed.header["counters"];
-    env_steps = counters.value("env_steps", int64_t{0});
-    updates = counters.value("updates", int64_t{0});
-    generation = counters.value("generation", int64_t{0});
-    previous_wall = counters.value("wall_seconds", 0.0);
-    result->solved_at_episode = counters.value("solved_at_episode", int64_t{0});
-    result->solved_at_env_steps = counters.value("solved_at_env_steps", int64_t{0});
-    result->solved_at_wall_seconds = counters.value("solved_at_wall_seconds", 0.0);
-    result->solved = result->solved_at_episode > 0;
-    result->validation_env_steps = counters.value("validation_env_steps", int64_t{0});
-    LANDER_RETURN_IF_ERROR(history.FromJson(resumed.header["history"]));
-    spdlog::info("resuming {} from {}: {} episodes, {} env steps, {} updates", o.preset,
-                 o.resume_from, history.episodes().size(), env_steps, updates);
-  }
-  if (metrics != nullptr) {
-    metrics->Restore(env_steps, static_cast<int64_t>(history.episodes().size()), updates);
-    if (result->solved) metrics->OnSolved();
-  }
-  if (!o.output_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(o.output_dir, ec);
-    if (ec) return Status::Internal("cannot create " + o.output_dir + ": " + ec.message());
-    result->checkpoint_path = (std::filesystem::path(o.output_dir) / kCheckpointFileName).string();
-    if (history.BestValidation() != nullptr) {
-      result->best_path = (std::filesystem::path(o.output_dir) / kBestCheckpointFileName).string();
-    }
-  }
+  // Resume (if asked), check the options, resolve the preset's defaults, build the algorithm,
+  // bring metrics and the output folder in line. Nothing is trained or written yet.
+  Status Prepare();
+  // Trains until the budget or selection phase is spent, a stop request, or a fatal env error,
+  // then writes the final files. Returns that fatal error (or a final checkpoint's), else OK.
+  Status Run();
 
-  auto solved_now = [&] {
-    if (history.episodes().size() < 100) return false;
-    const double mean = history.MeanOfLast(100);
-    return article ? mean > o.solved_threshold : mean >= o.solved_threshold;
-  };
+ private:
+  bool StopRequested() const { return stop_ != nullptr && stop_->load(); }
+
+  // Prepare's parts.
+  Status RestoreFrom(const Checkpoint& resumed);
+  Status PrepareOutput();
+
+  // Envs: (re-)makes and resets them, backing off while the server is unreachable. Sets
+  // failure_ for an error retrying cannot cure or one that outlasts the retry timeout; leaves
+  // env_ null if a stop request came during the backoff.
+  void MakeEnvsWithBackoff();
+  // One Iterate. False if it failed: a retryable failure drops the envs (the loop re-makes
+  // them) and the partial rollout; any other also sets failure_.
+  bool Iterate(IterationResult* r, double* steps_per_second);
+  // The iteration's bookkeeping: counters, history, metrics, epoch lines, the solve.
+  void Record(const IterationResult& r, double steps_per_second);
+  void RecordEpisode(const FinishedEpisode& e, int64_t steps_before);
+
+  // The solve rule: >= 100 episodes and a mean of the last 100 >= threshold (article: >).
+  bool SolvedNow() const;
   // The budget, or the selection phase that follows the solve, is spent.
-  auto finished = [&] {
-    if (o.stop_when_solved && result->solved &&
-        env_steps >= result->solved_at_env_steps + select_steps) {
-      return true;
-    }
-    if (max_steps > 0 && env_steps >= max_steps) return true;
-    return max_episodes > 0 && static_cast<int64_t>(history.episodes().size()) >= max_episodes;
-  };
-  auto save_to = [&](const std::string& path) -> Status {
-    if (path.empty()) return Status::Ok();
-    Checkpoint c;
-    c.header["format"] = "lander-train checkpoint";
-    c.header["preset"] = o.preset;
-    c.header["fast"] = o.fast;
-    c.header["article"] = o.article;
-    c.header["env"] = EnvOptionsToJson(o.env);
-    c.header["seed"] = o.seed;
-    c.header["counters"] = {{"env_steps", env_steps},
-                            {"episodes", history.episodes().size()},
-                            {"updates", updates},
-                            {"generation", generation},
-                            {"wall_seconds", previous_wall + result->wall_seconds},
-                            {"solved_at_episode", result->solved_at_episode},
-                            {"solved_at_env_steps", result->solved_at_env_steps},
-                            {"solved_at_wall_seconds", result->solved_at_wall_seconds},
-                            {"validation_env_steps", result->validation_env_steps}};
-    c.header["history"] = history.ToJson();
-    algorithm->Save(&c);
-    LANDER_RETURN_IF_ERROR(WriteCheckpoint(path, c));
-    if (metrics != nullptr) metrics->OnCheckpoint();
-    return Status::Ok();
-  };
-  auto save = [&] { return save_to(result->checkpoint_path); };
+  bool Finished() const;
+  // The fraction of the budget spent, for the learning-rate schedule.
+  double BudgetFraction() const;
 
-  // Validates the current policy, and writes it to best.bin if it beats every earlier one.
-  // The envs live for one validation only: between validations (seconds to minutes) the
-  // trainer holds no more of a shared server's capacity than its training envs. Errors are
-  // the envs'; a best.bin that cannot be written is warned about, as checkpoints are.
-  // Updates at the last try, whether or not it worked (a resumed run carries on its schedule).
-  int64_t last_validation_attempt =
-      history.validations().empty() ? -1 : history.validations().back().updates;
-  bool validation_off = false;  // after an error retrying cannot cure
-  auto validate = [&]() -> Status {
-    std::unique_ptr<VectorEnv> validation_env;
-    LANDER_RETURN_IF_ERROR(envs->Make(o.env, o.validate_episodes, &validation_env));
-    ValidationResult v;
-    LANDER_RETURN_IF_ERROR(Validate(algorithm->agent(), o.validate_seed, validation_env.get(), &v));
-    validation_env.reset();
-    result->validation_env_steps += v.env_steps;
-    const ValidationRow* before = history.BestValidation();
-    const bool best = before == nullptr || v.mean > before->mean;
-    history.AddValidation({.env_steps = env_steps,
-                           .updates = updates,
-                           .mean = v.mean,
-                           .stddev = v.stddev,
-                           .min = v.min});
-    const double best_mean = history.BestValidation()->mean;
-    if (metrics != nullptr) metrics->OnValidation(v.mean, best_mean);
-    bool written = false;
-    if (best && !o.output_dir.empty()) {
-      const std::string path =
-          (std::filesystem::path(o.output_dir) / kBestCheckpointFileName).string();
-      const Status saved = save_to(path);
-      if (saved.ok()) {
-        result->best_path = path;
-        written = true;
-      } else {
-        spdlog::warn("{} not written: {}", kBestCheckpointFileName, saved.ToString());
-      }
-    }
-    char buf[200];
-    std::snprintf(buf, sizeof(buf),
-                  "Validation at %lld env steps: %.1f +- %.1f (min %.1f) over %d deterministic "
-                  "episodes%s",
-                  static_cast<long long>(env_steps), v.mean, v.stddev, v.min, o.validate_episodes,
-                  best ? (written ? ", the best so far: best.bin" : ", the best so far") : "");
-    out << buf << std::endl;
-    return Status::Ok();
-  };
+  // Selection: from the solve on, validates at once, every validate_every updates and at the
+  // very end. A failed validation costs the run its score, not its training.
+  void MaybeValidate();
+  Status ValidateAndKeepBest();
 
-  const Clock::time_point start = Clock::now();
-  Clock::time_point last_progress = start;
-  UpdateStats last_update;
-  bool have_update = false;
-  auto progress_line = [&](double steps_per_second) {
-    char buf[320];
-    std::snprintf(
-        buf, sizeof(buf),
-        "[%s] episodes %zu | steps %lld | mean100 %.1f | %s steps/s | policy %.4f "
-        "value %.4f entropy %.3f kl %.4f",
-        o.preset.c_str(), history.episodes().size(), static_cast<long long>(env_steps),
-        history.MeanOfLast(100), FormatRate(steps_per_second).c_str(),
-        have_update ? last_update.policy_loss : 0.0, have_update ? last_update.value_loss : 0.0,
-        have_update ? last_update.entropy : 0.0, have_update ? last_update.approx_kl : 0.0);
-    out << buf << std::endl;
-  };
+  // Checkpoints: `path` empty writes nothing.
+  Status SaveTo(const std::string& path);
+  void MaybeCheckpoint();
+  void ProgressLine(double steps_per_second);
+  // The final files: progress line, checkpoint, CSVs, plot; fills the result's totals.
+  Status Finish();
 
-  std::unique_ptr<VectorEnv> env;
-  VectorStep first;
-  Status failure;  // a fatal error, returned after the final checkpoint
-  int64_t iterations = 0;
+  TrainOptions o_;  // as asked, or as the resumed checkpoint says
+  std::ostream& out_;
+  EnvFactory* const envs_;
+  TrainerMetrics* const metrics_;  // may be null
+  const std::atomic<bool>* const stop_;
+  TrainResult* const result_;
+  History& history_;
+
+  // The preset's defaults, resolved.
+  bool article_ = false;
+  int64_t max_steps_ = 0, max_episodes_ = 0, select_steps_ = 0;
+  int log_every_ = 0;
+
+  std::unique_ptr<Algorithm> algorithm_;
+  int64_t env_steps_ = 0, updates_ = 0, iterations_ = 0;
+  int64_t generation_ = 0;    // sets of envs made so far, resumed runs included
+  double previous_wall_ = 0;  // wall-clock of the resumed parts
+
+  std::unique_ptr<VectorEnv> env_;
+  VectorStep first_;
+  Status failure_;  // a fatal error, returned after the final checkpoint
+
+  Clock::time_point start_, last_progress_;
+  UpdateStats last_update_;
+  bool have_update_ = false;
+
+  // Updates at the last validation try, whether or not it worked (a resumed run carries on
+  // its schedule); -1: none yet.
+  int64_t last_validation_attempt_ = -1;
+  bool validation_off_ = false;  // after an error retrying cannot cure
+};
+
+Status TrainingRun::Prepare() {
+  Checkpoint resumed;
+  if (!o_.resume_from.empty()) {
+    LANDER_RETURN_IF_ERROR(ReadCheckpoint(o_.resume_from, &resumed));
+    LANDER_RETURN_IF_ERROR(SettingsFromCheckpoint(resumed, &o_));
+  }
+  LANDER_RETURN_IF_ERROR(CheckOptions(o_));
+  article_ = o_.preset == kPresetArticle;
+  max_steps_ = o_.max_env_steps >= 0 ? o_.max_env_steps : (article_ ? 0 : 1000000);
+  max_episodes_ = o_.max_episodes >= 0 ? o_.max_episodes : (article_ ? 3000 : 0);
+  log_every_ = o_.log_every >= 0 ? o_.log_every : (article_ ? 10 : 100);
+  select_steps_ = o_.select_steps >= 0 ? o_.select_steps : (article_ ? 0 : kFastSelectSteps);
+
+  algorithm_ = MakeAlgorithm(o_);
+  if (!o_.resume_from.empty()) LANDER_RETURN_IF_ERROR(RestoreFrom(resumed));
+  if (metrics_ != nullptr) {
+    metrics_->Restore(env_steps_, static_cast<int64_t>(history_.episodes().size()), updates_);
+    if (result_->solved) metrics_->OnSolved();
+  }
+  if (!history_.validations().empty()) {
+    last_validation_attempt_ = history_.validations().back().updates;
+  }
+  return PrepareOutput();
+}
+
+// The algorithm's state, the counters, the solve and the history of a resumed run.
+Status TrainingRun::RestoreFrom(const Checkpoint& resumed) {
+  LANDER_RETURN_IF_ERROR(algorithm_->Restore(resumed));
+  const nlohmann::json& counters = resumed.header["counters"];
+  env_steps_ = counters.value("env_steps", int64_t{0});
+  updates_ = counters.value("updates", int64_t{0});
+  generation_ = counters.value("generation", int64_t{0});
+  previous_wall_ = counters.value("wall_seconds", 0.0);
+  result_->solved_at_episode = counters.value("solved_at_episode", int64_t{0});
+  result_->solved_at_env_steps = counters.value("solved_at_env_steps", int64_t{0});
+  result_->solved_at_wall_seconds = counters.value("solved_at_wall_seconds", 0.0);
+  result_->solved = result_->solved_at_episode > 0;
+  result_->validation_env_steps = counters.value("validation_env_steps", int64_t{0});
+  LANDER_RETURN_IF_ERROR(history_.FromJson(resumed.header["history"]));
+  spdlog::info("resuming {} from {}: {} episodes, {} env steps, {} updates", o_.preset,
+               o_.resume_from, history_.episodes().size(), env_steps_, updates_);
+  return Status::Ok();
+}
+
+// Creates the output folder and names checkpoint.bin (and best.bin, if a resumed run has one).
+Status TrainingRun::PrepareOutput() {
+  if (o_.output_dir.empty()) return Status::Ok();
+  std::error_code ec;
+  std::filesystem::create_directories(o_.output_dir, ec);
+  if (ec) return Status::Internal("cannot create " + o_.output_dir + ": " + ec.message());
+  result_->checkpoint_path = (std::filesystem::path(o_.output_dir) / kCheckpointFileName).string();
+  if (history_.BestValidation() != nullptr) {
+    result_->best_path = (std::filesystem::path(o_.output_dir) / kBestCheckpointFileName).string();
+  }
+  return Status::Ok();
+}
+
+Status TrainingRun::Run() {
+  start_ = Clock::now();
+  last_progress_ = start_;
   while (true) {
-    result->wall_seconds = SecondsSince(start);
-    if (stop != nullptr && stop->load()) {
-      result->interrupted = true;
+    result_->wall_seconds = SecondsSince(start_);
+    if (StopRequested()) {
+      result_->interrupted = true;
       break;
     }
-    if (finished()) break;
-
-    if (env == nullptr) {
-      // (Re-)make the envs, backing off while the server is unreachable.
-      double backoff = 0.1;
-      const Clock::time_point first_attempt = Clock::now();
-      bool announced = false;
-      while (true) {
-        Status s = envs->Make(o.env, algorithm->num_envs(), &env);
-        if (s.ok()) {
-          ResetArgs reset;
-          reset.seed = ResetSeed(o.seed, generation);
-          s = env->Reset(reset, &first);
-        }
-        if (s.ok()) break;
-        env.reset();
-        if (!IsRetryable(s)) {
-          failure = s;
-          break;
-        }
-        if (SecondsSince(first_attempt) > o.retry_timeout_seconds) {
-          failure =
-              Status::Unavailable("gave up making envs on " + envs->Describe() + " after " +
-                                  std::to_string(o.retry_timeout_seconds) + " s: " + s.ToString());
-          break;
-        }
-        if (!announced && generation == 0 && iterations == 0) {
-          spdlog::warn("cannot make envs on {} ({}); retrying with backoff for up to {} s",
-                       envs->Describe(), s.ToString(), o.retry_timeout_seconds);
-        }
-        announced = true;
-        SleepUnlessStopped(backoff, stop);
-        if (stop != nullptr && stop->load()) break;
-        backoff = std::min(backoff * 2, 5.0);
-      }
-      if (!failure.ok()) break;
-      if (env == nullptr) continue;  // stopped while backing off
-      ++generation;
-      algorithm->Begin(first);
+    if (Finished()) break;
+    if (env_ == nullptr) {
+      MakeEnvsWithBackoff();
+      if (!failure_.ok()) break;
+      if (env_ == nullptr) continue;  // stopped while backing off
+      ++generation_;
+      algorithm_->Begin(first_);
     }
-
-    double fraction = 0;
-    if (max_steps > 0) fraction = static_cast<double>(env_steps) / static_cast<double>(max_steps);
-    if (max_episodes > 0) {
-      fraction = std::max(fraction, static_cast<double>(history.episodes().size()) /
-                                        static_cast<double>(max_episodes));
-    }
-    algorithm->set_progress(fraction);
-
+    algorithm_->set_progress(BudgetFraction());
     IterationResult r;
-    const Clock::time_point iteration_start = Clock::now();
-    const Status s = algorithm->Iterate(env.get(), &r);
-    if (!s.ok()) {
-      env.reset();
-      if (!IsRetryable(s)) {
-        failure = s;
-        break;
-      }
-      ++result->env_failures;
-      if (metrics != nullptr) metrics->OnEnvFailure();
-      spdlog::warn(
-          "env failure on {} ({}): discarded the partial {} of {} env steps; re-making "
-          "the envs with backoff",
-          envs->Describe(), s.ToString(), article ? "episode" : "rollout", r.env_steps);
+    double steps_per_second = 0;
+    if (!Iterate(&r, &steps_per_second)) {
+      if (!failure_.ok()) break;
       continue;
     }
-    ++iterations;
-    const double iteration_seconds = SecondsSince(iteration_start);
-    const double steps_per_second =
-        iteration_seconds > 0 ? static_cast<double>(r.env_steps) / iteration_seconds : 0;
-    const int64_t steps_before = env_steps;
-    env_steps += r.env_steps;
-    if (metrics != nullptr) metrics->OnIteration(r.env_steps, steps_per_second);
-    for (const FinishedEpisode& e : r.episodes) {
-      history.AddEpisode(steps_before + e.iteration_steps, e);
-      const EpisodeRow& row = history.episodes().back();
-      if (metrics != nullptr) metrics->OnEpisode(row.episode_return, row.mean100);
-      if (log_every > 0 && row.episode % log_every == 0) {
-        char buf[160];
-        std::snprintf(buf, sizeof(buf), "Epoch: %lld, Reward: %.1f, Mean of last 100: %.1f",
-                      static_cast<long long>(row.episode), row.episode_return, row.mean100);
-        out << buf << std::endl;
-      }
-      if (!result->solved && solved_now()) {
-        result->solved = true;
-        result->solved_at_episode = row.episode;
-        result->solved_at_env_steps = row.env_steps;
-        result->solved_at_wall_seconds = previous_wall + SecondsSince(start);
-        if (metrics != nullptr) metrics->OnSolved();
-      }
+    Record(r, steps_per_second);
+    MaybeValidate();
+    if (SecondsSince(last_progress_) >= o_.progress_every_seconds) {
+      ProgressLine(steps_per_second);
+      last_progress_ = Clock::now();
     }
-    if (r.updated) {
-      ++updates;
-      last_update = r.update;
-      have_update = true;
-      history.AddUpdate(env_steps, r.update);
-      if (metrics != nullptr) metrics->OnUpdate(r.update);
+    MaybeCheckpoint();
+  }
+  return Finish();
+}
+
+void TrainingRun::MakeEnvsWithBackoff() {
+  double backoff = 0.1;
+  const Clock::time_point first_attempt = Clock::now();
+  bool announced = false;
+  while (true) {
+    Status s = envs_->Make(o_.env, algorithm_->num_envs(), &env_);
+    if (s.ok()) {
+      ResetArgs reset;
+      reset.seed = ResetSeed(o_.seed, generation_);
+      s = env_->Reset(reset, &first_);
     }
-    if (select_steps > 0 && result->solved && !validation_off) {
-      // From the solve on: at once, every validate_every updates, and at the very end. A
-      // failed validation costs the run its score, not its training.
-      const int64_t last = last_validation_attempt;  // -1: none yet
-      if (last < 0 || updates - last >= o.validate_every || (finished() && last != updates)) {
-        last_validation_attempt = updates;
-        const Status v = validate();
-        if (!v.ok() && IsRetryable(v)) {
-          spdlog::warn("validation at {} env steps skipped ({}); the next one is due in {} updates",
-                       env_steps, v.ToString(), o.validate_every);
-        } else if (!v.ok()) {
-          validation_off = true;
-          spdlog::error("validation failed ({}); training goes on without validating{}",
-                        v.ToString(),
-                        result->best_path.empty() ? ", so no best.bin is written"
-                                                  : "; best.bin keeps the best so far");
-        }
-      }
+    if (s.ok()) return;
+    env_.reset();
+    if (!IsRetryable(s)) {
+      failure_ = s;
+      return;
     }
-    if (SecondsSince(last_progress) >= o.progress_every_seconds) {
-      progress_line(steps_per_second);
-      last_progress = Clock::now();
+    if (SecondsSince(first_attempt) > o_.retry_timeout_seconds) {
+      failure_ =
+          Status::Unavailable("gave up making envs on " + envs_->Describe() + " after " +
+                              std::to_string(o_.retry_timeout_seconds) + " s: " + s.ToString());
+      return;
     }
-    if (o.checkpoint_every > 0 && iterations % o.checkpoint_every == 0) {
-      const Status saved = save();
-      if (!saved.ok()) spdlog::warn("checkpoint not written: {}", saved.ToString());
+    if (!announced && generation_ == 0 && iterations_ == 0) {
+      spdlog::warn("cannot make envs on {} ({}); retrying with backoff for up to {} s",
+                   envs_->Describe(), s.ToString(), o_.retry_timeout_seconds);
+    }
+    announced = true;
+    SleepUnlessStopped(backoff, stop_);
+    if (StopRequested()) return;
+    backoff = std::min(backoff * 2, 5.0);
+  }
+}
+
+bool TrainingRun::Iterate(IterationResult* r, double* steps_per_second) {
+  const Clock::time_point iteration_start = Clock::now();
+  const Status s = algorithm_->Iterate(env_.get(), r);
+  if (!s.ok()) {
+    env_.reset();
+    if (!IsRetryable(s)) {
+      failure_ = s;
+      return false;
+    }
+    ++result_->env_failures;
+    if (metrics_ != nullptr) metrics_->OnEnvFailure();
+    spdlog::warn(
+        "env failure on {} ({}): discarded the partial {} of {} env steps; re-making "
+        "the envs with backoff",
+        envs_->Describe(), s.ToString(), article_ ? "episode" : "rollout", r->env_steps);
+    return false;
+  }
+  ++iterations_;
+  const double seconds = SecondsSince(iteration_start);
+  *steps_per_second = seconds > 0 ? static_cast<double>(r->env_steps) / seconds : 0;
+  return true;
+}
+
+void TrainingRun::Record(const IterationResult& r, double steps_per_second) {
+  const int64_t steps_before = env_steps_;
+  env_steps_ += r.env_steps;
+  if (metrics_ != nullptr) metrics_->OnIteration(r.env_steps, steps_per_second);
+  for (const FinishedEpisode& e : r.episodes) RecordEpisode(e, steps_before);
+  if (r.updated) {
+    ++updates_;
+    last_update_ = r.update;
+    have_update_ = true;
+    history_.AddUpdate(env_steps_, r.update);
+    if (metrics_ != nullptr) metrics_->OnUpdate(r.update);
+  }
+}
+
+// One finished episode: history, metrics, the "Epoch:" line, and the solve it may complete.
+void TrainingRun::RecordEpisode(const FinishedEpisode& e, int64_t steps_before) {
+  history_.AddEpisode(steps_before + e.iteration_steps, e);
+  const EpisodeRow& row = history_.episodes().back();
+  if (metrics_ != nullptr) metrics_->OnEpisode(row.episode_return, row.mean100);
+  if (log_every_ > 0 && row.episode % log_every_ == 0) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "Epoch: %lld, Reward: %.1f, Mean of last 100: %.1f",
+                  static_cast<long long>(row.episode), row.episode_return, row.mean100);
+    out_ << buf << std::endl;
+  }
+  if (!result_->solved && SolvedNow()) {
+    result_->solved = true;
+    result_->solved_at_episode = row.episode;
+    result_->solved_at_env_steps = row.env_steps;
+    result_->solved_at_wall_seconds = previous_wall_ + SecondsSince(start_);
+    if (metrics_ != nullptr) metrics_->OnSolved();
+  }
+}
+
+bool TrainingRun::SolvedNow() const {
+  if (history_.episodes().size() < 100) return false;
+  const double mean = history_.MeanOfLast(100);
+  return article_ ? mean > o_.solved_threshold : mean >= o_.solved_threshold;
+}
+
+bool TrainingRun::Finished() const {
+  if (o_.stop_when_solved && result_->solved &&
+      env_steps_ >= result_->solved_at_env_steps + select_steps_) {
+    return true;
+  }
+  if (max_steps_ > 0 && env_steps_ >= max_steps_) return true;
+  return max_episodes_ > 0 && static_cast<int64_t>(history_.episodes().size()) >= max_episodes_;
+}
+
+double TrainingRun::BudgetFraction() const {
+  double fraction = 0;
+  if (max_steps_ > 0) {
+    fraction = static_cast<double>(env_steps_) / static_cast<double>(max_steps_);
+  }
+  if (max_episodes_ > 0) {
+    fraction = std::max(fraction, static_cast<double>(history_.episodes().size()) /
+                                      static_cast<double>(max_episodes_));
+  }
+  return fraction;
+}
+
+void TrainingRun::MaybeValidate() {
+  if (select_steps_ <= 0 || !result_->solved || validation_off_) return;
+  const int64_t last = last_validation_attempt_;
+  if (!(last < 0 || updates_ - last >= o_.validate_every || (Finished() && last != updates_))) {
+    return;
+  }
+  last_validation_attempt_ = updates_;
+  const Status v = ValidateAndKeepBest();
+  if (!v.ok() && IsRetryable(v)) {
+    spdlog::warn("validation at {} env steps skipped ({}); the next one is due in {} updates",
+                 env_steps_, v.ToString(), o_.validate_every);
+  } else if (!v.ok()) {
+    validation_off_ = true;
+    spdlog::error("validation failed ({}); training goes on without validating{}", v.ToString(),
+                  result_->best_path.empty() ? ", so no best.bin is written"
+                                             : "; best.bin keeps the best so far");
+  }
+}
+
+// Validates the current policy, and writes it to best.bin if it beats every earlier one.
+// The envs live for one validation only: between validations (seconds to minutes) the
+// trainer holds no more of a shared server's capacity than its training envs. Errors are
+// the envs'; a best.bin that cannot be written is warned about, as checkpoints are.
+Status TrainingRun::ValidateAndKeepBest() {
+  std::unique_ptr<VectorEnv> validation_env;
+  LANDER_RETURN_IF_ERROR(envs_->Make(o_.env, o_.validate_episodes, &validation_env));
+  ValidationResult v;
+  LANDER_RETURN_IF_ERROR(Validate(algorithm_->agent(), o_.validate_seed, validation_env.get(), &v));
+  validation_env.reset();
+  result_->validation_env_steps += v.env_steps;
+  const ValidationRow* before = history_.BestValidation();
+  const bool best = before == nullptr || v.mean > before->mean;
+  history_.AddValidation({.env_steps = env_steps_,
+                          .updates = updates_,
+                          .mean = v.mean,
+                          .stddev = v.stddev,
+                          .min = v.min});
+  if (metrics_ != nullptr) metrics_->OnValidation(v.mean, history_.BestValidation()->mean);
+  bool written = false;
+  if (best && !o_.output_dir.empty()) {
+    const std::string path =
+        (std::filesystem::path(o_.output_dir) / kBestCheckpointFileName).string();
+    const Status saved = SaveTo(path);
+    if (saved.ok()) {
+      result_->best_path = path;
+      written = true;
+    } else {
+      spdlog::warn("{} not written: {}", kBestCheckpointFileName, saved.ToString());
     }
   }
+  char buf[200];
+  std::snprintf(buf, sizeof(buf),
+                "Validation at %lld env steps: %.1f +- %.1f (min %.1f) over %d deterministic "
+                "episodes%s",
+                static_cast<long long>(env_steps_), v.mean, v.stddev, v.min, o_.validate_episodes,
+                best ? (written ? ", the best so far: best.bin" : ", the best so far") : "");
+  out_ << buf << std::endl;
+  return Status::Ok();
+}
 
-  result->wall_seconds = SecondsSince(start);
-  result->env_steps = env_steps;
-  result->episodes = static_cast<int64_t>(history.episodes().size());
-  result->updates = updates;
-  result->mean100 = history.MeanOfLast(100);
-  progress_line(result->wall_seconds > 0 ? static_cast<double>(env_steps) / result->wall_seconds
+// Writes the whole state (settings, counters, history, the algorithm's tensors) atomically.
+Status TrainingRun::SaveTo(const std::string& path) {
+  if (path.empty()) return Status::Ok();
+  Checkpoint c;
+  c.header["format"] = "lander-train checkpoint";
+  c.header["preset"] = o_.preset;
+  c.header["fast"] = o_.fast;
+  c.header["article"] = o_.article;
+  c.header["env"] = EnvOptionsToJson(o_.env);
+  c.header["seed"] = o_.seed;
+  c.header["counters"] = {{"env_steps", env_steps_},
+                          {"episodes", history_.episodes().size()},
+                          {"updates", updates_},
+                          {"generation", generation_},
+                          {"wall_seconds", previous_wall_ + result_->wall_seconds},
+                          {"solved_at_episode", result_->solved_at_episode},
+                          {"solved_at_env_steps", result_->solved_at_env_steps},
+                          {"solved_at_wall_seconds", result_->solved_at_wall_seconds},
+                          {"validation_env_steps", result_->validation_env_steps}};
+  c.header["history"] = history_.ToJson();
+  algorithm_->Save(&c);
+  LANDER_RETURN_IF_ERROR(WriteCheckpoint(path, c));
+  if (metrics_ != nullptr) metrics_->OnCheckpoint();
+  return Status::Ok();
+}
+
+// Every checkpoint_every iterations; a checkpoint that cannot be written is only warned about.
+void TrainingRun::MaybeCheckpoint() {
+  if (o_.checkpoint_every <= 0 || iterations_ % o_.checkpoint_every != 0) return;
+  const Status saved = SaveTo(result_->checkpoint_path);
+  if (!saved.ok()) spdlog::warn("checkpoint not written: {}", saved.ToString());
+}
+
+void TrainingRun::ProgressLine(double steps_per_second) {
+  char buf[320];
+  std::snprintf(
+      buf, sizeof(buf),
+      "[%s] episodes %zu | steps %lld | mean100 %.1f | %s steps/s | policy %.4f "
+      "value %.4f entropy %.3f kl %.4f",
+      o_.preset.c_str(), history_.episodes().size(), static_cast<long long>(env_steps_),
+      history_.MeanOfLast(100), FormatRate(steps_per_second).c_str(),
+      have_update_ ? last_update_.policy_loss : 0.0, have_update_ ? last_update_.value_loss : 0.0,
+      have_update_ ? last_update_.entropy : 0.0, have_update_ ? last_update_.approx_kl : 0.0);
+  out_ << buf << std::endl;
+}
+
+Status TrainingRun::Finish() {
+  result_->wall_seconds = SecondsSince(start_);
+  result_->env_steps = env_steps_;
+  result_->episodes = static_cast<int64_t>(history_.episodes().size());
+  result_->updates = updates_;
+  result_->mean100 = history_.MeanOfLast(100);
+  ProgressLine(result_->wall_seconds > 0 ? static_cast<double>(env_steps_) / result_->wall_seconds
                                          : 0);
-  const Status saved = save();
+  const Status saved = SaveTo(result_->checkpoint_path);
   if (!saved.ok()) {
     spdlog::error("final checkpoint not written: {}", saved.ToString());
-    if (failure.ok()) failure = saved;
+    if (failure_.ok()) failure_ = saved;
   }
-  if (!o.output_dir.empty()) {
-    const Status csv = history.WriteCsv(o.output_dir);
+  if (!o_.output_dir.empty()) {
+    const Status csv = history_.WriteCsv(o_.output_dir);
     if (!csv.ok()) spdlog::error("history not written: {}", csv.ToString());
-    if (o.plot && csv.ok()) {
+    if (o_.plot && csv.ok()) {
       const Status plot = PlotHistory(
-          o.output_dir, "lander-train, " + o.preset + " preset, seed " + std::to_string(o.seed),
-          o.solved_threshold);
+          o_.output_dir, "lander-train, " + o_.preset + " preset, seed " + std::to_string(o_.seed),
+          o_.solved_threshold);
       if (!plot.ok()) spdlog::warn("plot not drawn: {}", plot.ToString());
     }
   }
-  if (result->interrupted) {
-    spdlog::info("interrupted after {} env steps; checkpoint {}", env_steps,
-                 result->checkpoint_path.empty() ? "not written (no output folder)"
-                                                 : result->checkpoint_path);
+  if (result_->interrupted) {
+    spdlog::info("interrupted after {} env steps; checkpoint {}", env_steps_,
+                 result_->checkpoint_path.empty() ? "not written (no output folder)"
+                                                  : result_->checkpoint_path);
   }
-  return failure;
+  return failure_;
+}
+
+}  // namespace
+
+Status Train(const TrainOptions& options, EnvFactory* envs, TrainerMetrics* metrics,
+             const std::atomic<bool>* stop, TrainResult* result) {
+  *result = TrainResult();
+  TrainingRun run(options, envs, metrics, stop, result);
+  LANDER_RETURN_IF_ERROR(run.Prepare());
+  return run.Run();
 }
 
 }  // namespace lander::trainer
