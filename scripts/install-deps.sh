@@ -15,7 +15,7 @@ BUILD_PKGS=(
   libcairo2-dev libgif-dev gnuplot-nox
 )
 TEST_PKGS=(
-  prometheus python3 python3-grpcio python3-numpy curl
+  prometheus prometheus-pushgateway python3 python3-grpcio python3-numpy curl
   docker.io docker-compose debootstrap
 )
 

@@ -16,6 +16,7 @@ add_library(lander_trainer
   metrics.cc
   policy.cc
   ppo.cc
+  push.cc
   rollout.cc
   state_io.cc
   train.cc
@@ -24,7 +25,7 @@ target_include_directories(lander_trainer PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lander_trainer
   PUBLIC lander_nn lander_sim nlohmann_json::nlohmann_json prometheus-cpp::core
          prometheus-cpp::pull
-  PRIVATE lander_client lander_render spdlog::spdlog ZLIB::ZLIB)
+  PRIVATE lander_client lander_render prometheus-cpp::push spdlog::spdlog ZLIB::ZLIB)
 
 add_executable(lander-train main.cc)
 target_link_libraries(lander-train PRIVATE lander_trainer CLI11::CLI11 spdlog::spdlog)

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "trainer/evaluate.h"
+#include "trainer/push.h"
 #include "trainer/train.h"
 
 namespace {
@@ -70,6 +71,22 @@ struct EnvSourceFlags {
   }
 };
 
+// --pushgateway and its companions: the run's metrics pushed while training and at the end.
+struct PushFlags {
+  PushOptions options;
+
+  void Add(CLI::App* app) {
+    app->add_option("--pushgateway", options.url,
+                    "also push the metrics to this Prometheus Pushgateway, e.g. "
+                    "http://127.0.0.1:9091 (job lander-train), periodically and at the end");
+    app->add_option("--push-every", options.every_seconds,
+                    "seconds between pushes while training (0 = only the final push)")
+        ->capture_default_str();
+    app->add_option("--push-instance", options.instance,
+                    "the pushed group's instance label (default HOSTNAME-PID)");
+  }
+};
+
 int Fail(const Status& status) {
   spdlog::error("{}", status.ToString());
   return 1;
@@ -82,7 +99,7 @@ std::string HiddenToString(const std::vector<int>& hidden) {
 }
 
 int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::string& metrics_address,
-             CLI::App* cmd) {
+             const PushFlags& push, CLI::App* cmd) {
   if (cmd->count("--resume") > 0) {
     if (options.resume_from.empty()) {
       if (options.output_dir.empty()) {
@@ -134,6 +151,15 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
   } else {
     metrics = std::make_unique<TrainerMetrics>(options.preset);
   }
+  std::unique_ptr<MetricsPusher> pusher;
+  if (!push.options.url.empty()) {
+    const Status s = MetricsPusher::Start(push.options, metrics->shared_registry(), &pusher);
+    if (!s.ok()) {
+      spdlog::error("{}", s.message());
+      return 2;
+    }
+    spdlog::info("pushing metrics to {}", pusher->group_url());
+  }
   std::unique_ptr<EnvFactory> envs = source.Make();
   spdlog::info("lander-train {} preset, seed {}, envs on {}, output {}, metrics {}", options.preset,
                options.seed, envs->Describe(), options.output_dir,
@@ -158,6 +184,9 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
   if (!options.output_dir.empty()) {
     std::ofstream(std::filesystem::path(options.output_dir) / "summary.txt")
         << summary.str() << '\n';
+  }
+  if (pusher != nullptr && pusher->Finish()) {
+    spdlog::info("final metrics pushed to {}", pusher->group_url());
   }
   if (!status.ok()) return Fail(status);
   char line[256];
@@ -208,6 +237,8 @@ int main(int argc, char** argv) {
   TrainOptions options;
   EnvSourceFlags train_source;
   train_source.Add(train);
+  PushFlags push;
+  push.Add(train);
   std::string metrics_address = "0.0.0.0:9465";
   bool no_plot = false;
   bool anneal = options.fast.anneal_learning_rate;
@@ -354,7 +385,7 @@ int main(int argc, char** argv) {
       spdlog::error("the article preset runs one env; drop --envs");
       return 2;
     }
-    return RunTrain(options, train_source, metrics_address, train);
+    return RunTrain(options, train_source, metrics_address, push, train);
   }
   std::unique_ptr<EnvFactory> envs = eval_source.Make();
   EvalResult result;

@@ -55,6 +55,8 @@ class TrainerMetrics {
   // "host:port" actually bound, empty without an endpoint.
   const std::string& address() const { return address_; }
   prometheus::Registry& registry() { return *registry_; }
+  // For collectors that outlive a scope of their own (the Pushgateway pusher).
+  std::shared_ptr<prometheus::Registry> shared_registry() const { return registry_; }
 
   // Counters start from the totals of a resumed run.
   void Restore(int64_t env_steps, int64_t episodes, int64_t updates);

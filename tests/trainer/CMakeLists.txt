@@ -8,13 +8,15 @@ gtest_discover_tests(trainer_nn_test PROPERTIES LABELS unit)
 add_executable(trainer_unit_test
   checkpoint_test.cc
   ppo_test.cc
+  push_test.cc
   rollout_test.cc
   train_test.cc
 )
 target_link_libraries(trainer_unit_test PRIVATE lander_trainer lander_test_support GTest::gtest_main)
 gtest_discover_tests(trainer_unit_test PROPERTIES LABELS unit)
 
-# Against real lander-server processes on loopback (and the lander-train binary).
+# Against real lander-server processes on loopback (and the lander-train binary), and Debian's
+# prometheus-pushgateway for --pushgateway.
 add_executable(trainer_e2e_test e2e_test.cc)
 target_link_libraries(trainer_e2e_test PRIVATE lander_trainer lander_test_support GTest::gtest_main)
 target_compile_definitions(trainer_e2e_test

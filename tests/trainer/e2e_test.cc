@@ -6,18 +6,25 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
+#include <optional>
 #include <sstream>
 #include <thread>
 
+#include "tests/support/metrics_scrape.h"
 #include "tests/support/server_process.h"
 #include "trainer/train.h"
 
@@ -315,6 +322,166 @@ TEST_F(TrainerE2eTest, CtrlCSavesACheckpointAndExitsCleanly) {
   ASSERT_TRUE(ReadCheckpoint((run / "checkpoint.bin").string(), &c).ok());
   EXPECT_GE(c.header["counters"]["updates"].get<int>(), 1);
   EXPECT_TRUE(fs::exists(run / "episodes.csv"));
+}
+
+// A free loopback port: bound to port 0 and released (a race other processes could win, rare
+// on a test machine; the gateway then fails to start and the test says so).
+int FreeLoopbackPort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof(a);
+  int port = 0;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
+    port = ntohs(a.sin_port);
+  }
+  ::close(fd);
+  return port;
+}
+
+// summary.txt's key=value pairs.
+std::map<std::string, std::string> ReadSummary(const fs::path& p) {
+  std::map<std::string, std::string> out;
+  std::istringstream in(ReadFile(p));
+  for (std::string kv; in >> kv;) {
+    const size_t eq = kv.find('=');
+    if (eq != std::string::npos) out[kv.substr(0, eq)] = kv.substr(eq + 1);
+  }
+  return out;
+}
+
+// Debian's prometheus-pushgateway on a loopback port of its own (LANDER_PUSHGATEWAY_BINARY
+// overrides the binary; scripts/install-deps.sh installs the package).
+class PushgatewayE2eTest : public TrainerE2eTest {
+ protected:
+  void SetUp() override {
+    TrainerE2eTest::SetUp();
+    const char* binary = std::getenv("LANDER_PUSHGATEWAY_BINARY");
+    const std::string path = binary != nullptr ? binary : "/usr/bin/prometheus-pushgateway";
+    ASSERT_TRUE(fs::exists(path)) << path
+                                  << " is missing: apt-get install prometheus-pushgateway "
+                                     "(scripts/install-deps.sh installs it)";
+    address_ = "127.0.0.1:" + std::to_string(FreeLoopbackPort());
+    gateway_ = std::make_unique<Child>(
+        std::vector<std::string>{path, "--web.listen-address=" + address_,
+                                 // In memory only: Debian's default is a file shared by all.
+                                 "--persistence.file="},
+        dir_ / "gateway.out");
+    std::string body;
+    ASSERT_TRUE(WaitFor([&] { return lander::testing::HttpGet(address_, "/-/ready", &body).ok(); },
+                        std::chrono::seconds(20)))
+        << ReadFile(dir_ / "gateway.out.err");
+  }
+
+  // A sample of the group job="lander-train",instance=<instance> on the gateway, or nullopt.
+  std::optional<double> Pushed(const std::string& name, const std::string& instance) {
+    std::string body;
+    if (!lander::testing::HttpGet(address_, "/metrics", &body).ok()) return std::nullopt;
+    return lander::testing::FindSample(
+        body, name + "{instance=\"" + instance + "\",job=\"lander-train\"}");
+  }
+
+  std::vector<std::string> TinyLocalRun(const fs::path& run) {
+    return Cli({"train", "--local", "--envs", "4", "--rollout-steps", "64", "--minibatches", "2",
+                "--epochs", "2", "--hidden", "32,32", "--output", run.string(), "--metrics", "off",
+                "--no-plot", "--progress-every", "1000"});
+  }
+
+  std::string address_;
+  std::unique_ptr<Child> gateway_;
+};
+
+// Pushed while training, and the final values stay on the gateway after the trainer has exited
+// (here through the Ctrl-C path, which writes the final files like the end of a budget).
+TEST_F(PushgatewayE2eTest, FinalMetricsOutliveTheTrainer) {
+  const fs::path run = dir_ / "run";
+  std::vector<std::string> args = TinyLocalRun(run);
+  for (const char* a : {"--steps", "0", "--push-every", "0.2", "--push-instance", "e2e"}) {
+    args.push_back(a);
+  }
+  args.push_back("--pushgateway");
+  args.push_back("http://" + address_);
+  Child child(args, dir_ / "train.out");
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        const auto episodes = Pushed("lander_trainer_episodes_total", "e2e");
+        return episodes && *episodes >= 2;
+      },
+      std::chrono::seconds(60)))
+      << "no periodic push reached the gateway: " << ReadFile(dir_ / "train.out.err");
+  child.Signal(SIGINT);
+  ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "train.out.err");
+  EXPECT_NE(ReadFile(dir_ / "train.out.err").find("final metrics pushed"), std::string::npos);
+
+  const auto summary = ReadSummary(run / "summary.txt");
+  ASSERT_TRUE(summary.count("env_steps") && summary.count("mean100"))
+      << ReadFile(run / "summary.txt");
+  EXPECT_EQ(Pushed("lander_trainer_env_steps_total", "e2e"), std::stod(summary.at("env_steps")));
+  EXPECT_EQ(Pushed("lander_trainer_updates_total", "e2e"), std::stod(summary.at("updates")));
+  EXPECT_EQ(Pushed("lander_trainer_episodes_total", "e2e"), std::stod(summary.at("episodes")));
+  const auto mean100 = Pushed("lander_trainer_episode_return_mean100", "e2e");
+  ASSERT_TRUE(mean100.has_value());
+  // summary.txt prints 6 significant digits.
+  EXPECT_NEAR(*mean100, std::stod(summary.at("mean100")),
+              1e-5 * std::abs(std::stod(summary.at("mean100"))) + 1e-9);
+  EXPECT_GE(Pushed("lander_trainer_checkpoints_total", "e2e").value_or(0), 1);
+}
+
+// With --push-every 0 the only push is the final one, at the end of the budget.
+TEST_F(PushgatewayE2eTest, TheFinalPushCarriesTheEndOfTheBudget) {
+  const fs::path run = dir_ / "run";
+  std::vector<std::string> args = TinyLocalRun(run);
+  for (const std::string& a :
+       {std::string("--steps"), std::string("1024"), std::string("--push-every"), std::string("0"),
+        std::string("--push-instance"), std::string("budget"), std::string("--pushgateway"),
+        "http://" + address_}) {
+    args.push_back(a);
+  }
+  Child child(args, dir_ / "train.out");
+  ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "train.out.err");
+  EXPECT_EQ(Pushed("lander_trainer_env_steps_total", "budget"), 1024);
+  EXPECT_EQ(Pushed("lander_trainer_updates_total", "budget"), 4);
+  const auto summary = ReadSummary(run / "summary.txt");
+  EXPECT_EQ(Pushed("lander_trainer_episodes_total", "budget"), std::stod(summary.at("episodes")));
+  EXPECT_NEAR(Pushed("lander_trainer_episode_return_mean100", "budget").value_or(1e9),
+              std::stod(summary.at("mean100")),
+              1e-5 * std::abs(std::stod(summary.at("mean100"))) + 1e-9);
+}
+
+TEST_F(PushgatewayE2eTest, AFailingPushIsAWarningAndTrainingGoesOn) {
+  const fs::path run = dir_ / "run";
+  std::vector<std::string> args = TinyLocalRun(run);
+  const std::string closed = "http://127.0.0.1:" + std::to_string(FreeLoopbackPort());
+  for (const std::string& a :
+       {std::string("--steps"), std::string("2048"), std::string("--push-every"),
+        std::string("0.05"), std::string("--pushgateway"), closed}) {
+    args.push_back(a);
+  }
+  Child child(args, dir_ / "train.out");
+  ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "train.out.err");
+  const std::string err = ReadFile(dir_ / "train.out.err");
+  EXPECT_NE(err.find("final push of the metrics to the Pushgateway failed (cannot connect"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(ReadSummary(run / "summary.txt").at("env_steps"), "2048");
+  EXPECT_TRUE(fs::exists(run / "checkpoint.bin"));
+}
+
+TEST_F(PushgatewayE2eTest, AMalformedUrlIsRefusedBeforeTraining) {
+  const fs::path run = dir_ / "run";
+  for (const std::string url :
+       {"127.0.0.1:9091", "http://127.0.0.1:99999", "ftp://host:1", "http://host:9091/metrics"}) {
+    std::vector<std::string> args = TinyLocalRun(run);
+    args.push_back("--pushgateway");
+    args.push_back(url);
+    Child child(args, dir_ / "train.out");
+    EXPECT_EQ(child.Wait(), 2) << url;
+    const std::string err = ReadFile(dir_ / "train.out.err");
+    EXPECT_NE(err.find("expected http://HOST[:PORT]"), std::string::npos) << url << ": " << err;
+    EXPECT_FALSE(fs::exists(run / "checkpoint.bin")) << url;
+  }
 }
 
 }  // namespace
