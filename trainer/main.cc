@@ -185,7 +185,9 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
     std::ofstream(std::filesystem::path(options.output_dir) / "summary.txt")
         << summary.str() << '\n';
   }
-  if (pusher != nullptr && pusher->Finish()) {
+  if (pusher != nullptr && !result.ran) {
+    pusher->Stop();
+  } else if (pusher != nullptr && pusher->Finish()) {
     spdlog::info("final metrics pushed to {}", pusher->group_url());
   }
   if (!status.ok()) return Fail(status);

@@ -104,6 +104,11 @@ struct MetricsPusher::Shared {
         cv.wait(lock, [&] { return final_requested; });
       }
       const bool final = final_requested;
+      if (final && !push_final) {
+        final_done = true;
+        cv.notify_all();
+        return;
+      }
       lock.unlock();
       const bool ok = PushOnce(final);
       lock.lock();
@@ -121,6 +126,7 @@ struct MetricsPusher::Shared {
   std::mutex mu;
   std::condition_variable cv;
   bool final_requested = false;  // guarded by mu
+  bool push_final = true;        // guarded by mu
   bool final_done = false;       // guarded by mu
   bool final_ok = false;         // guarded by mu
 };
@@ -155,7 +161,16 @@ MetricsPusher::~MetricsPusher() {
   if (!finished_) Finish();
 }
 
+void MetricsPusher::Stop() {
+  {
+    std::lock_guard<std::mutex> lock(shared_->mu);
+    shared_->push_final = false;
+  }
+  Finish();
+}
+
 bool MetricsPusher::Finish(double timeout_seconds) {
+  if (finished_) return false;
   finished_ = true;
   bool done = false, ok = false;
   {

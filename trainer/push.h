@@ -57,7 +57,11 @@ class MetricsPusher {
   // Ends the periodic pushes and pushes the final values, waiting at most `timeout_seconds`.
   // True if that push was accepted; false (after a warning) if it failed or timed out, in
   // which case the pusher's thread is left to finish on its own.
+  // Once only: later calls return false.
   bool Finish(double timeout_seconds = kDefaultFinishTimeout);
+  // Ends the periodic pushes without a final one (for a run that never started: its zeros
+  // must not replace what an earlier run of the same instance left on the gateway).
+  void Stop();
 
   // The group's URL, e.g. http://127.0.0.1:9091/metrics/job/lander-train/instance/host-42.
   const std::string& group_url() const { return group_url_; }

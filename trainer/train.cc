@@ -261,6 +261,7 @@ Status TrainingRun::PrepareOutput() {
 }
 
 Status TrainingRun::Run() {
+  result_->ran = true;
   start_ = Clock::now();
   last_progress_ = start_;
   while (true) {

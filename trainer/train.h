@@ -83,6 +83,7 @@ struct TrainOptions {
 };
 
 struct TrainResult {
+  bool ran = false;  // the options were good and training began (final files were written)
   bool solved = false;
   bool interrupted = false;
   int64_t env_steps = 0;

@@ -448,6 +448,14 @@ TEST_F(PushgatewayE2eTest, TheFinalPushCarriesTheEndOfTheBudget) {
   EXPECT_NEAR(Pushed("lander_trainer_episode_return_mean100", "budget").value_or(1e9),
               std::stod(summary.at("mean100")),
               1e-5 * std::abs(std::stod(summary.at("mean100"))) + 1e-9);
+
+  // A run of the same instance that never starts (options Train refuses) pushes nothing: its
+  // zeros do not replace the values above.
+  args.push_back("--validate-every");
+  args.push_back("0");
+  Child refused(args, dir_ / "refused.out");
+  ASSERT_EQ(refused.Wait(), 1) << ReadFile(dir_ / "refused.out.err");
+  EXPECT_EQ(Pushed("lander_trainer_env_steps_total", "budget"), 1024);
 }
 
 TEST_F(PushgatewayE2eTest, AFailingPushIsAWarningAndTrainingGoesOn) {
