@@ -5,6 +5,7 @@ add_subdirectory(proto)  # lander_health_proto
 
 add_library(lander_client
   channel.cc
+  security.cc
   lander_client.cc
   remote_vector_env.cc
   session.cc

@@ -25,35 +25,49 @@ using grpc::experimental::InterceptionHookPoints;
 using grpc::experimental::Interceptor;
 using grpc::experimental::InterceptorBatchMethods;
 
-// Adds the client id to the initial metadata of every call, so that stubs made by any part of
-// a program (trainer, tools, tests) identify the same client without each call site knowing.
-class ClientIdInterceptor final : public Interceptor {
+using Metadata = std::vector<std::pair<std::string, std::string>>;
+
+// Adds the client id and the token to the initial metadata of every call, so that stubs made
+// by any part of a program (trainer, tools, tests) identify the same client without each call
+// site knowing.
+class MetadataInterceptor final : public Interceptor {
  public:
-  explicit ClientIdInterceptor(const std::string* client_id) : client_id_(client_id) {}
+  explicit MetadataInterceptor(const Metadata* metadata) : metadata_(metadata) {}
 
   void Intercept(InterceptorBatchMethods* methods) override {
     if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::PRE_SEND_INITIAL_METADATA)) {
-      methods->GetSendInitialMetadata()->emplace(kClientIdMetadataKey, *client_id_);
+      for (const auto& [key, value] : *metadata_) {
+        methods->GetSendInitialMetadata()->emplace(key, value);
+      }
     }
     methods->Proceed();
   }
 
  private:
-  const std::string* client_id_;  // owned by the factory, which outlives the channel's calls
+  const Metadata* metadata_;  // owned by the factory, which outlives the channel's calls
 };
 
-class ClientIdInterceptorFactory final : public ClientInterceptorFactoryInterface {
+class MetadataInterceptorFactory final : public ClientInterceptorFactoryInterface {
  public:
-  explicit ClientIdInterceptorFactory(std::string client_id) : client_id_(std::move(client_id)) {}
+  explicit MetadataInterceptorFactory(Metadata metadata) : metadata_(std::move(metadata)) {}
 
   // gRPC takes ownership of the returned interceptor and deletes it when the call ends.
   Interceptor* CreateClientInterceptor(ClientRpcInfo* info) override {
-    return std::make_unique<ClientIdInterceptor>(&client_id_).release();
+    return std::make_unique<MetadataInterceptor>(&metadata_).release();
   }
 
  private:
-  const std::string client_id_;
+  const Metadata metadata_;
 };
+
+std::shared_ptr<grpc::ChannelCredentials> CredentialsFor(const ChannelSecurity& security) {
+  if (!security.tls) return grpc::InsecureChannelCredentials();
+  grpc::SslCredentialsOptions options;
+  options.pem_root_certs = security.root_certs;
+  options.pem_cert_chain = security.cert_chain;
+  options.pem_private_key = security.private_key;
+  return grpc::SslCredentials(options);
+}
 
 }  // namespace
 
@@ -65,12 +79,17 @@ std::shared_ptr<grpc::Channel> CreateLanderChannel(const ChannelConfig& config) 
   // server enforces its own limits, so the client never refuses a reply for size.
   args.SetMaxReceiveMessageSize(-1);
   args.SetInt("lander.connection_index", config.connection_index);
+  Metadata metadata;
+  if (!config.client_id.empty()) metadata.emplace_back(kClientIdMetadataKey, config.client_id);
+  if (!config.security.token.empty()) {
+    metadata.emplace_back("authorization", "Bearer " + config.security.token);
+  }
   std::vector<std::unique_ptr<ClientInterceptorFactoryInterface>> interceptors;
-  if (!config.client_id.empty()) {
-    interceptors.push_back(std::make_unique<ClientIdInterceptorFactory>(config.client_id));
+  if (!metadata.empty()) {
+    interceptors.push_back(std::make_unique<MetadataInterceptorFactory>(std::move(metadata)));
   }
   return grpc::experimental::CreateCustomChannelWithInterceptors(
-      config.target, grpc::InsecureChannelCredentials(), args, std::move(interceptors));
+      config.target, CredentialsFor(config.security), args, std::move(interceptors));
 }
 
 std::vector<std::string> SpreadTargets(const std::string& target, int count) {

@@ -5,6 +5,12 @@
 // ownership on it; without it the server falls back to the peer address, which changes with
 // every connection).
 //
+// Security: with ChannelSecurity::tls the channel speaks TLS (gRPC's SslCredentials; the
+// server's certificate must name the target's host, e.g. localhost or 127.0.0.1), and with a
+// token every call carries `authorization: Bearer <token>` (sent on plaintext channels too,
+// where gRPC would refuse call credentials: fine on loopback, see docs/security.md).
+// LoadChannelSecurity (client/security.h) fills ChannelSecurity from files and LANDER_TOKEN.
+//
 // Scale-out: with `round_robin` set and a target whose name resolves to every replica (e.g.
 // "dns:///lander-server:50051" behind a headless service), each new call picks the next ready
 // replica. A Session stream is one call, so a RemoteVectorEnv is pinned to one replica for its
@@ -26,6 +32,15 @@ namespace lander {
 inline constexpr char kClientIdMetadataKey[] = "x-lander-client-id";
 inline constexpr char kDefaultServerAddress[] = "127.0.0.1:50051";
 
+// PEM text, not file names: a config is copied for every channel a program opens.
+struct ChannelSecurity {
+  bool tls = false;
+  std::string root_certs;   // CAs that may sign the server's certificate; empty: the system's
+  std::string cert_chain;   // the client's certificate, for mutual TLS (with private_key)
+  std::string private_key;  // its key
+  std::string token;        // bearer token; empty: none sent
+};
+
 struct ChannelConfig {
   // A gRPC target: "host:port", "dns:///name:port", "unix:///path", "ipv4:a:p,b:p".
   std::string target = kDefaultServerAddress;
@@ -40,6 +55,7 @@ struct ChannelConfig {
   // Channels with different values never share a TCP connection. Several connections let
   // several sessions of one process use several server-side I/O threads.
   int connection_index = 0;
+  ChannelSecurity security;
 };
 
 // Never fails: a bad target gives a channel whose calls fail with UNAVAILABLE.

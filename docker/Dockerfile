@@ -83,7 +83,9 @@ EXPOSE 50051 9464
 HEALTHCHECK --interval=5s --timeout=3s --start-period=5s --retries=3 \
   CMD ["lander-client", "--server", "127.0.0.1:50051", "health"]
 ENTRYPOINT ["tini", "--", "lander-server"]
-CMD ["--listen", "0.0.0.0:50051", "--metrics", "0.0.0.0:9464"]
+# A container must listen on 0.0.0.0 to be reachable; without TLS and tokens the server asks
+# for --insecure (docs/security.md: run with --tls-cert/--tls-key/--auth-tokens instead).
+CMD ["--listen", "0.0.0.0:50051", "--metrics", "0.0.0.0:9464", "--insecure"]
 
 # ---- trainer: PPO against a server, Prometheus metrics on 9465 ----------------------------------
 # The only extra: gnuplot, which lander-train runs to draw training.png beside its CSV files.

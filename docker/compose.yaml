@@ -26,9 +26,12 @@ services:
       target: server
     image: ${LANDER_IMAGE_PREFIX:-lander}-server:${LANDER_TAG:-latest}
     init: false  # the image runs tini itself
+    # --insecure: plaintext, no tokens on the compose network (the trainer reaches the servers
+    # through it); the published ports stay on ${LANDER_BIND}. docs/security.md.
     command:
       - --listen=0.0.0.0:50051
       - --metrics=0.0.0.0:9464
+      - --insecure
     ports:
       # A host port range lets `--scale server=N` publish one port of the range per replica.
       - "${LANDER_BIND:-127.0.0.1}:${LANDER_SERVER_PORTS:-50051}:50051"

@@ -1,20 +1,30 @@
 # The service: env registry, sessions, gRPC service and metrics (lander_service), and the
 # lander-server executable. The simulator (server/sim) is added by the top-level CMakeLists.
 find_package(spdlog CONFIG REQUIRED)
+find_package(OpenSSL REQUIRED)  # SHA-256, constant-time compare, PEM checks (gRPC links it too)
+
+# The --auth-tokens parser alone (a pure function of the file's text), for tests and fuzzing.
+add_library(lander_token_file STATIC auth/token_file.cc)
+target_include_directories(lander_token_file PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lander_token_file PUBLIC lander_sim)
 
 add_library(lander_service STATIC
+  auth/authenticator.cc
   env_registry.cc
+  listen_address.cc
+  security_setup.cc
   lander_service.cc
   proto_convert.cc
   render_frame.cc
   request_runner.cc
   server_metrics.cc
   session_reactor.cc
+  tls_server.cc
 )
 target_include_directories(lander_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lander_service PUBLIC
-  lander_sim lander_render lander_proto gRPC::grpc++ protobuf::libprotobuf
-  prometheus-cpp::core spdlog::spdlog)
+  lander_sim lander_token_file lander_render lander_proto gRPC::grpc++ protobuf::libprotobuf
+  prometheus-cpp::core spdlog::spdlog CLI11::CLI11 OpenSSL::SSL OpenSSL::Crypto)
 
 add_executable(lander-server main.cc)
 target_link_libraries(lander-server PRIVATE

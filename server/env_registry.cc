@@ -84,8 +84,9 @@ uint64_t EnvRegistry::NewHandleLocked() {
 }
 
 Status EnvRegistry::Create(std::string_view client, uint64_t session_id, const VectorEnvSpec& spec,
-                           std::shared_ptr<Vector>* out) {
+                           std::shared_ptr<Vector>* out, int client_quota) {
   const int n = spec.num_envs;
+  const int quota = client_quota > 0 ? client_quota : limits_.max_envs_per_client;
   if (n < 1) {
     return Status::InvalidArgument("num_envs = " + std::to_string(n) + " must be at least 1");
   }
@@ -104,14 +105,14 @@ Status EnvRegistry::Create(std::string_view client, uint64_t session_id, const V
           " more; close vectors you no longer need, ask for fewer envs, "
           "or use another server");
     }
-    if (limits_.max_envs_per_client > 0) {
+    if (quota > 0) {
       auto it = envs_per_client_.find(std::string(client));
       const int used = it == envs_per_client_.end() ? 0 : it->second;
-      if (used + n > limits_.max_envs_per_client) {
+      if (used + n > quota) {
         return Status::ResourceExhausted(
             "client quota exceeded: this client holds " + std::to_string(used) + " of its " +
-            std::to_string(limits_.max_envs_per_client) + " envs, cannot make " +
-            std::to_string(n) + " more; close vectors you no longer need or ask for fewer envs");
+            std::to_string(quota) + " envs, cannot make " + std::to_string(n) +
+            " more; close vectors you no longer need or ask for fewer envs");
       }
     }
     return Status::Ok();

@@ -87,8 +87,10 @@ class EnvRegistry {
 
   // Makes a vector for `client`. INVALID_ARGUMENT for bad options or num_envs < 1;
   // RESOURCE_EXHAUSTED over the batch limit, the per-client quota or the total capacity.
+  // `client_quota` > 0 replaces ServerLimits::max_envs_per_client for this call (a token's
+  // max_envs).
   Status Create(std::string_view client, uint64_t session_id, const VectorEnvSpec& spec,
-                std::shared_ptr<Vector>* out);
+                std::shared_ptr<Vector>* out, int client_quota = 0);
 
   // Takes exclusive use of vector `id` for `client` and renews its lease. NOT_FOUND if it
   // does not exist or belongs to another client; ABORTED if another request holds it.

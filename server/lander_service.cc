@@ -12,6 +12,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+Caller CallerOf(const TokenEntry& identity) {
+  return Caller{identity.client_id, 0, identity.max_envs};
+}
+
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -46,6 +50,30 @@ class UnaryCall final : public grpc::ServerUnaryReactor, public Completion {
   ActiveCalls* const active_calls_;
 };
 
+// A Session stream refused before it started (no or bad token): finished at once.
+class RejectedSession final
+    : public grpc::ServerBidiReactor<v1::SessionRequest, v1::SessionResponse> {
+ public:
+  RejectedSession(const Status& status, ActiveCalls* active_calls) : active_calls_(active_calls) {
+    active_calls_->Begin();
+    Finish(ToGrpcStatus(status));
+  }
+  void OnDone() override {
+    ActiveCalls* active_calls = active_calls_;
+    delete this;
+    active_calls->End();
+  }
+
+ private:
+  ~RejectedSession() override = default;
+  ActiveCalls* const active_calls_;
+};
+
+std::string_view PeerOf(const grpc::CallbackServerContext& context, std::string* storage) {
+  *storage = context.peer();
+  return *storage;
+}
+
 }  // namespace
 
 std::string ClientIdOf(const grpc::CallbackServerContext& context) {
@@ -56,8 +84,29 @@ std::string ClientIdOf(const grpc::CallbackServerContext& context) {
   return context.peer();
 }
 
-LanderServiceImpl::LanderServiceImpl(RequestRunner* runner, ServerMetrics* metrics)
-    : runner_(runner), metrics_(metrics) {}
+LanderServiceImpl::LanderServiceImpl(RequestRunner* runner, ServerMetrics* metrics,
+                                     Authenticator* auth)
+    : runner_(runner), metrics_(metrics), auth_(auth) {}
+
+Status LanderServiceImpl::Identify(const grpc::CallbackServerContext& context, Method method,
+                                   TokenEntry* identity) const {
+  if (auth_ == nullptr) {
+    *identity = TokenEntry{};
+    identity->client_id = ClientIdOf(context);
+    return Status::Ok();
+  }
+  const auto& metadata = context.client_metadata();
+  const auto it = metadata.find(kAuthorizationMetadataKey);
+  const std::string_view value = it == metadata.end()
+                                     ? std::string_view()
+                                     : std::string_view(it->second.data(), it->second.size());
+  std::string peer;
+  const char* name = method == Method::kCount ? "Session" : MethodName(method);
+  LANDER_RETURN_IF_ERROR(auth_->Authenticate(it == metadata.end() ? nullptr : &value,
+                                             PeerOf(context, &peer), name, identity));
+  if (method == Method::kCount) return Status::Ok();  // a Session authorizes each request
+  return auth_->Authorize(*identity, method == Method::kGetSpec, peer, name);
+}
 
 grpc::ServerUnaryReactor* LanderServiceImpl::FinishInline(grpc::CallbackServerContext* context,
                                                           Method method, Clock::time_point start,
@@ -74,16 +123,19 @@ grpc::ServerUnaryReactor* LanderServiceImpl::GetSpec(grpc::CallbackServerContext
                                                      const v1::GetSpecRequest* request,
                                                      v1::Spec* response) {
   const auto start = Clock::now();
-  runner_->GetSpec(response);
-  return FinishInline(context, Method::kGetSpec, start, Status::Ok());
+  TokenEntry identity;
+  const Status status = Identify(*context, Method::kGetSpec, &identity);
+  if (status.ok()) runner_->GetSpec(response);
+  return FinishInline(context, Method::kGetSpec, start, status);
 }
 
 grpc::ServerUnaryReactor* LanderServiceImpl::Make(grpc::CallbackServerContext* context,
                                                   const v1::MakeRequest* request,
                                                   v1::MakeResponse* response) {
   const auto start = Clock::now();
-  const std::string client = ClientIdOf(*context);
-  const Status status = runner_->Make(Caller{client, 0}, *request, response);
+  TokenEntry identity;
+  Status status = Identify(*context, Method::kMake, &identity);
+  if (status.ok()) status = runner_->Make(CallerOf(identity), *request, response);
   return FinishInline(context, Method::kMake, start, status);
 }
 
@@ -91,42 +143,68 @@ grpc::ServerUnaryReactor* LanderServiceImpl::Close(grpc::CallbackServerContext* 
                                                    const v1::CloseRequest* request,
                                                    v1::CloseResponse* response) {
   const auto start = Clock::now();
-  const std::string client = ClientIdOf(*context);
-  const Status status = runner_->Close(Caller{client, 0}, *request);
+  TokenEntry identity;
+  Status status = Identify(*context, Method::kClose, &identity);
+  if (status.ok()) status = runner_->Close(CallerOf(identity), *request);
   return FinishInline(context, Method::kClose, start, status);
 }
 
 grpc::ServerUnaryReactor* LanderServiceImpl::Reset(grpc::CallbackServerContext* context,
                                                    const v1::ResetRequest* request,
                                                    v1::ResetResponse* response) {
+  TokenEntry identity;
+  if (Status status = Identify(*context, Method::kReset, &identity); !status.ok()) {
+    return FinishInline(context, Method::kReset, Clock::now(), status);
+  }
   auto* call = new UnaryCall(metrics_, Method::kReset, &active_calls_);
-  const std::string client = ClientIdOf(*context);
-  runner_->Reset(Caller{client, 0}, *request, response, call);
+  runner_->Reset(CallerOf(identity), *request, response, call);
   return call;
 }
 
 grpc::ServerUnaryReactor* LanderServiceImpl::Step(grpc::CallbackServerContext* context,
                                                   const v1::StepRequest* request,
                                                   v1::StepResponse* response) {
+  TokenEntry identity;
+  if (Status status = Identify(*context, Method::kStep, &identity); !status.ok()) {
+    return FinishInline(context, Method::kStep, Clock::now(), status);
+  }
   auto* call = new UnaryCall(metrics_, Method::kStep, &active_calls_);
-  const std::string client = ClientIdOf(*context);
-  runner_->Step(Caller{client, 0}, *request, response, call);
+  runner_->Step(CallerOf(identity), *request, response, call);
   return call;
 }
 
 grpc::ServerUnaryReactor* LanderServiceImpl::Render(grpc::CallbackServerContext* context,
                                                     const v1::RenderRequest* request,
                                                     v1::RenderResponse* response) {
+  TokenEntry identity;
+  if (Status status = Identify(*context, Method::kRender, &identity); !status.ok()) {
+    return FinishInline(context, Method::kRender, Clock::now(), status);
+  }
   auto* call = new UnaryCall(metrics_, Method::kRender, &active_calls_);
-  const std::string client = ClientIdOf(*context);
-  runner_->Render(Caller{client, 0}, *request, response, call);
+  runner_->Render(CallerOf(identity), *request, response, call);
   return call;
 }
 
 grpc::ServerBidiReactor<v1::SessionRequest, v1::SessionResponse>* LanderServiceImpl::Session(
     grpc::CallbackServerContext* context) {
-  return new SessionReactor(runner_, metrics_, &active_calls_, ClientIdOf(*context),
-                            next_session_id_.fetch_add(1, std::memory_order_relaxed));
+  TokenEntry identity;
+  if (Status status = Identify(*context, Method::kCount, &identity); !status.ok()) {
+    return new RejectedSession(status, &active_calls_);
+  }
+  const uint64_t session_id = next_session_id_.fetch_add(1, std::memory_order_relaxed);
+  SessionAuth session_auth;
+  session_auth.max_envs = identity.max_envs;
+  if (auth_ != nullptr) {
+    // The reload that revokes this token cancels the stream; OnDone unregisters it first.
+    auth_->RegisterSession(session_id, identity, [context] { context->TryCancel(); });
+    session_auth.on_done = [auth = auth_, session_id] { auth->UnregisterSession(session_id); };
+    std::string peer = context->peer();
+    session_auth.authorize = [auth = auth_, identity, peer](Method method) {
+      return auth->Authorize(identity, method == Method::kGetSpec, peer, MethodName(method));
+    };
+  }
+  return new SessionReactor(runner_, metrics_, &active_calls_, identity.client_id, session_id,
+                            std::move(session_auth));
 }
 
 }  // namespace lander::server

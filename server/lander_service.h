@@ -5,7 +5,12 @@
 // (see engineering notes §1: callback reactions run on only cores/2 threads). The unary RPCs
 // and the Session stream share RequestRunner, so they behave identically.
 //
-// Client identity: metadata `x-lander-client-id` (if non-empty), else the call's peer address.
+// Client identity: without an Authenticator, metadata `x-lander-client-id` (if non-empty),
+// else the call's peer address. With one (--auth-tokens), the client id and quota of the
+// call's bearer token, and x-lander-client-id is ignored: every unary call is authenticated
+// (UNAUTHENTICATED) and authorized (PERMISSION_DENIED for a read-only token off GetSpec)
+// before it touches anything; a Session stream is authenticated once, when it opens, and
+// each of its requests is authorized.
 //
 // Thread-safety: gRPC calls the handlers from many threads; the class's own state is a
 // session counter and the count of live reactors.
@@ -19,6 +24,7 @@
 
 #include "lander/v1/lander.grpc.pb.h"
 #include "server/active_calls.h"
+#include "server/auth/authenticator.h"
 #include "server/request_runner.h"
 #include "server/server_metrics.h"
 
@@ -32,8 +38,8 @@ std::string ClientIdOf(const grpc::CallbackServerContext& context);
 
 class LanderServiceImpl final : public v1::LanderService::CallbackService {
  public:
-  // Both must outlive the service. `metrics` may be null.
-  LanderServiceImpl(RequestRunner* runner, ServerMetrics* metrics);
+  // All must outlive the service. `metrics` may be null; `auth` null: no authentication.
+  LanderServiceImpl(RequestRunner* runner, ServerMetrics* metrics, Authenticator* auth = nullptr);
 
   grpc::ServerUnaryReactor* GetSpec(grpc::CallbackServerContext* context,
                                     const v1::GetSpecRequest* request, v1::Spec* response) override;
@@ -65,8 +71,13 @@ class LanderServiceImpl final : public v1::LanderService::CallbackService {
                                          std::chrono::steady_clock::time_point start,
                                          const Status& status);
 
+  // Who makes this call (see the file comment). Non-OK: refuse the call with this status.
+  Status Identify(const grpc::CallbackServerContext& context, Method method,
+                  TokenEntry* identity) const;
+
   RequestRunner* const runner_;
   ServerMetrics* const metrics_;
+  Authenticator* const auth_;
   std::atomic<uint64_t> next_session_id_{1};
   ActiveCalls active_calls_;
 };

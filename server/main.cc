@@ -3,7 +3,8 @@
 // lander-server: LunarLander-v3 envs behind gRPC (lander.v1.LanderService), with health
 // checking, reflection and a Prometheus endpoint. Prints one ready line on stdout once it is
 // serving; SIGTERM or SIGINT drains it (health NOT_SERVING, no new calls, in-flight calls get
-// up to --grace-period seconds) and it exits 0.
+// up to --grace-period seconds) and it exits 0. SIGHUP re-reads the --auth-tokens file.
+// Security (TLS, tokens, the loopback-only default): docs/security.md.
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
@@ -25,6 +26,7 @@
 #include "server/env_registry.h"
 #include "server/lander_service.h"
 #include "server/request_runner.h"
+#include "server/security_setup.h"
 #include "server/server_config.h"
 #include "server/server_metrics.h"
 #include "server/sim/worker_pool.h"
@@ -34,8 +36,9 @@ namespace {
 using lander::server::ServerLimits;
 
 struct Flags {
-  std::string listen = "0.0.0.0:50051";
-  std::string metrics = "0.0.0.0:9464";
+  std::string listen = "127.0.0.1:50051";
+  std::string metrics = "127.0.0.1:9464";
+  lander::server::SecurityFlags security;
   int workers = 0;
   ServerLimits limits;
   double grace_period_seconds = 5.0;
@@ -49,6 +52,13 @@ std::string HostOf(const std::string& address) {
 
 int Serve(const Flags& flags) {
   lander::server::ServerMetrics metrics(flags.limits.max_envs_total);
+  lander::server::ServerSecurity security;
+  if (const lander::Status s = lander::server::SetUpSecurity(flags.listen, flags.security,
+                                                             metrics.registry().get(), &security);
+      !s.ok()) {
+    spdlog::critical("{}", s.message());
+    return 2;
+  }
   std::unique_ptr<prometheus::Exposer> exposer;
   std::string metrics_address = "disabled";
   if (!flags.metrics.empty()) {
@@ -69,13 +79,13 @@ int Serve(const Flags& flags) {
   lander::server::EnvRegistry registry(flags.limits, &metrics);
   lander::WorkerPool pool(flags.workers);
   lander::server::RequestRunner runner(flags.limits, &registry, &pool, &metrics);
-  lander::server::LanderServiceImpl service(&runner, &metrics);
+  lander::server::LanderServiceImpl service(&runner, &metrics, security.auth.get());
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(flags.listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(flags.listen, security.credentials, &port);
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
@@ -87,13 +97,14 @@ int Serve(const Flags& flags) {
   health->SetServingStatus("lander.v1.LanderService", true);
   registry.StartReaper();
 
-  const std::string grpc_address = HostOf(flags.listen) + ":" + std::to_string(port);
+  const std::string grpc_address = lander::server::DialAddress(security.listen, port);
   spdlog::info(
-      "serving on {} with {} worker(s); limits: {} envs total, {} per client, {} per vector, "
-      "lease {} s; metrics on {}",
-      grpc_address, pool.num_threads(), flags.limits.max_envs_total,
-      flags.limits.max_envs_per_client, flags.limits.max_envs_per_vector,
-      flags.limits.lease_timeout_seconds, metrics_address);
+      "serving on {} ({}, {}) with {} worker(s); limits: {} envs total, {} per client, {} per "
+      "vector, lease {} s; metrics on {}",
+      grpc_address, flags.security.tls.cert.empty() ? "plaintext" : "TLS",
+      security.auth ? std::to_string(security.auth->token_count()) + " token(s)" : "no tokens",
+      pool.num_threads(), flags.limits.max_envs_total, flags.limits.max_envs_per_client,
+      flags.limits.max_envs_per_vector, flags.limits.lease_timeout_seconds, metrics_address);
   std::printf("lander-server listening grpc=%s metrics=%s\n", grpc_address.c_str(),
               metrics_address.c_str());
   std::fflush(stdout);
@@ -102,8 +113,11 @@ int Serve(const Flags& flags) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
   int signal_number = 0;
-  while (sigwait(&signals, &signal_number) != 0) {
+  while (sigwait(&signals, &signal_number) != 0 || signal_number == SIGHUP) {
+    if (signal_number == SIGHUP) lander::server::ReloadOnHangup(security.auth.get());
+    signal_number = 0;
   }
   spdlog::info("received {}, draining for up to {} s", strsignal(signal_number),
                flags.grace_period_seconds);
@@ -132,13 +146,17 @@ int main(int argc, char** argv) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   Flags flags;
   CLI::App app{"lander-server: Gymnasium's LunarLander-v3 as a gRPC service (lander.v1)"};
   app.set_version_flag("--version", std::string(lander::server::kServerVersion));
-  app.add_option("--listen", flags.listen, "gRPC listen address host:port (port 0: any free port)")
+  app.add_option("--listen", flags.listen,
+                 "gRPC listen address host:port (port 0: any free port) or unix:///path; "
+                 "anything but loopback needs TLS and tokens, or --insecure")
       ->capture_default_str();
+  lander::server::AddSecurityFlags(&app, &flags.security);
   app.add_option("--metrics", flags.metrics,
                  "Prometheus endpoint host:port, serving /metrics (empty string: disabled)")
       ->capture_default_str();

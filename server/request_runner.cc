@@ -27,7 +27,8 @@ Status RequestRunner::Make(const Caller& caller, const v1::MakeRequest& request,
   VectorEnvSpec spec;
   LANDER_RETURN_IF_ERROR(ToVectorEnvSpec(request, &spec));
   std::shared_ptr<Vector> vector;
-  LANDER_RETURN_IF_ERROR(registry_->Create(caller.client_id, caller.session_id, spec, &vector));
+  LANDER_RETURN_IF_ERROR(
+      registry_->Create(caller.client_id, caller.session_id, spec, &vector, caller.max_envs));
   response->set_vector_id(vector->id);
   response->set_num_envs(spec.num_envs);
   const bool leased = caller.session_id == 0 && limits_.lease_timeout_seconds > 0;

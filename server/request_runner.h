@@ -27,10 +27,12 @@
 namespace lander::server {
 
 // Who is asking: the client id owns vectors and counts against its quota; a non-zero session
-// id ties the vectors it makes to that Session stream.
+// id ties the vectors it makes to that Session stream; max_envs > 0 replaces the server's
+// per-client quota for this client (a token's max_envs).
 struct Caller {
   std::string_view client_id;
   uint64_t session_id = 0;
+  int max_envs = 0;
 };
 
 class RequestRunner {

@@ -11,16 +11,38 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// The method a request asks for; kCount for an empty request.
+Method MethodOf(const v1::SessionRequest& request) {
+  switch (request.request_case()) {
+    case v1::SessionRequest::kGetSpec:
+      return Method::kGetSpec;
+    case v1::SessionRequest::kMake:
+      return Method::kMake;
+    case v1::SessionRequest::kReset:
+      return Method::kReset;
+    case v1::SessionRequest::kStep:
+      return Method::kStep;
+    case v1::SessionRequest::kClose:
+      return Method::kClose;
+    case v1::SessionRequest::kRender:
+      return Method::kRender;
+    case v1::SessionRequest::REQUEST_NOT_SET:
+      break;
+  }
+  return Method::kCount;
+}
+
 }  // namespace
 
 SessionReactor::SessionReactor(RequestRunner* runner, ServerMetrics* metrics,
                                ActiveCalls* active_calls, std::string client_id,
-                               uint64_t session_id)
+                               uint64_t session_id, SessionAuth auth)
     : runner_(runner),
       metrics_(metrics),
       active_calls_(active_calls),
       client_id_(std::move(client_id)),
-      session_id_(session_id) {
+      session_id_(session_id),
+      auth_(std::move(auth)) {
   active_calls_->Begin();
   if (metrics_ != nullptr) metrics_->SessionOpened();
   spdlog::debug("session {} opened by client '{}'", session_id_, client_id_);
@@ -64,8 +86,16 @@ void SessionReactor::OnReadDone(bool ok) {
 
 void SessionReactor::Dispatch() {
   start_ = Clock::now();
-  const Caller caller{client_id_, session_id_};
+  const Caller caller{client_id_, session_id_, auth_.max_envs};
   v1::SessionResponse* reply = current_;
+  if (auth_.authorize) {
+    const Method method = MethodOf(request_);
+    if (Status status = auth_.authorize(method); !status.ok()) {
+      method_ = method;
+      OnComplete(status);
+      return;
+    }
+  }
   switch (request_.request_case()) {
     case v1::SessionRequest::kGetSpec:
       method_ = Method::kGetSpec;
@@ -171,6 +201,7 @@ void SessionReactor::MaybeFinishLocked() {
 void SessionReactor::OnDone() {
   // Let a thread that called Finish leave its critical section before the mutex goes away.
   { std::lock_guard<std::mutex> lock(mu_); }
+  if (auth_.on_done) auth_.on_done();
   runner_->CloseSession(session_id_);
   if (metrics_ != nullptr) metrics_->SessionClosed();
   spdlog::debug("session {} of client '{}' ended", session_id_, client_id_);

@@ -22,6 +22,7 @@
 
 #include <chrono>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -35,6 +36,15 @@
 
 namespace lander::server {
 
+// What the stream's token allows; default-constructed: everything, the server's quota.
+struct SessionAuth {
+  int max_envs = 0;  // the caller's quota (Caller::max_envs)
+  // Non-OK for a request the token may not make: answered in-band, not run.
+  std::function<Status(Method)> authorize;
+  // Run once in OnDone, before the reactor is deleted (e.g. to stop tracking the stream).
+  std::function<void()> on_done;
+};
+
 class SessionReactor final
     : public grpc::ServerBidiReactor<v1::SessionRequest, v1::SessionResponse>,
       public Completion {
@@ -43,7 +53,7 @@ class SessionReactor final
 
   // Counts itself in `active_calls` until the end of OnDone.
   SessionReactor(RequestRunner* runner, ServerMetrics* metrics, ActiveCalls* active_calls,
-                 std::string client_id, uint64_t session_id);
+                 std::string client_id, uint64_t session_id, SessionAuth auth = {});
 
   void OnReadDone(bool ok) override;
   void OnWriteDone(bool ok) override;
@@ -66,6 +76,7 @@ class SessionReactor final
   ActiveCalls* const active_calls_;
   const std::string client_id_;
   const uint64_t session_id_;
+  const SessionAuth auth_;
 
   v1::SessionRequest request_;  // the request being read or run
   Method method_ = Method::kGetSpec;

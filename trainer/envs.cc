@@ -164,6 +164,7 @@ class RemoteEnvFactory final : public EnvFactory {
       channel_config.round_robin =
           config_.round_robin && channel_config.target == config_.servers[k % servers];
       channel_config.client_id = config_.client_id;
+      channel_config.security = config_.security;
       channel_config.connection_index = k;
       std::unique_ptr<RemoteVectorEnv> shard;
       LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(CreateLanderChannel(channel_config),

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "client/channel.h"
 #include "server/sim/status.h"
 #include "server/sim/vector_env.h"
 
@@ -43,6 +44,8 @@ struct RemoteEnvConfig {
   bool round_robin = false;
   // x-lander-client-id; empty = DefaultClientId().
   std::string client_id;
+  // TLS and token of every channel (client/security.h loads it from the flags).
+  ChannelSecurity security;
 };
 
 std::unique_ptr<EnvFactory> MakeRemoteEnvFactory(const RemoteEnvConfig& config);

@@ -16,6 +16,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "client/security_flags.h"
 #include "trainer/evaluate.h"
 #include "trainer/train.h"
 
@@ -45,6 +46,7 @@ struct EnvSourceFlags {
   bool round_robin = false;
   bool local = false;
   int local_threads = 0;
+  lander::SecurityFiles security;
 
   void Add(CLI::App* app) {
     app->add_option("--server", servers,
@@ -58,15 +60,21 @@ struct EnvSourceFlags {
                   "spread the streams of each --server over every address its name resolves to");
     app->add_flag("--local", local, "simulate in-process instead of using a server");
     app->add_option("--local-threads", local_threads, "threads for --local (0 = one per core)");
+    lander::AddSecurityFlags(app, &security);
   }
 
-  std::unique_ptr<EnvFactory> Make() const {
-    if (local) return MakeLocalEnvFactory(local_threads);
+  Status Make(std::unique_ptr<EnvFactory>* out) const {
+    if (local) {
+      *out = MakeLocalEnvFactory(local_threads);
+      return Status::Ok();
+    }
     RemoteEnvConfig config;
+    LANDER_RETURN_IF_ERROR(lander::LoadChannelSecurity(security, &config.security));
     if (!servers.empty()) config.servers = servers;
     config.streams = streams;
     config.round_robin = round_robin;
-    return MakeRemoteEnvFactory(config);
+    *out = MakeRemoteEnvFactory(config);
+    return Status::Ok();
   }
 };
 
@@ -134,7 +142,8 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
   } else {
     metrics = std::make_unique<TrainerMetrics>(options.preset);
   }
-  std::unique_ptr<EnvFactory> envs = source.Make();
+  std::unique_ptr<EnvFactory> envs;
+  if (Status s = source.Make(&envs); !s.ok()) return Fail(s);
   spdlog::info("lander-train {} preset, seed {}, envs on {}, output {}, metrics {}", options.preset,
                options.seed, envs->Describe(), options.output_dir,
                metrics->address().empty() ? "off" : "http://" + metrics->address() + "/metrics");
@@ -208,7 +217,7 @@ int main(int argc, char** argv) {
   TrainOptions options;
   EnvSourceFlags train_source;
   train_source.Add(train);
-  std::string metrics_address = "0.0.0.0:9465";
+  std::string metrics_address = "127.0.0.1:9465";
   bool no_plot = false;
   bool anneal = options.fast.anneal_learning_rate;
   bool normalize_advantages = options.fast.normalize_advantages;
@@ -356,7 +365,8 @@ int main(int argc, char** argv) {
     }
     return RunTrain(options, train_source, metrics_address, train);
   }
-  std::unique_ptr<EnvFactory> envs = eval_source.Make();
+  std::unique_ptr<EnvFactory> envs;
+  if (Status s = eval_source.Make(&envs); !s.ok()) return Fail(s);
   EvalResult result;
   const Status status = Evaluate(eval_options, envs.get(), &result);
   if (!status.ok()) return Fail(status);

@@ -14,6 +14,7 @@
 
 #include "client/channel.h"
 #include "client/lander_client.h"
+#include "client/security_flags.h"
 #include "client/tools/bench.h"
 #include "client/tools/play.h"
 
@@ -41,6 +42,8 @@ int main(int argc, char** argv) {
   app.add_option("--keepalive-ms", channel_config.keepalive_ms,
                  "HTTP/2 keepalive ping interval; 0 = off")
       ->capture_default_str();
+  lander::SecurityFiles security_files;
+  lander::AddSecurityFlags(&app, &security_files);
   int timeout_ms = 10000;
   app.add_option("--timeout-ms", timeout_ms, "Deadline of each unary call")->capture_default_str();
 
@@ -108,6 +111,11 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   if (channel_config.client_id.empty()) channel_config.client_id = lander::DefaultClientId();
+  if (lander::Status s = lander::LoadChannelSecurity(security_files, &channel_config.security);
+      !s.ok()) {
+    std::cerr << "lander-client: " << s.message() << "\n";
+    return 2;
+  }
   const auto channel = lander::CreateLanderChannel(channel_config);
   lander::LanderClient client(channel, std::chrono::milliseconds(timeout_ms));
 
