@@ -9,6 +9,8 @@
 #include <grpcpp/generic/generic_stub.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <stdlib.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -113,8 +115,8 @@ int HealthCheck(const std::string& address, const std::string& service) {
   return status.ok() ? response.value() : -static_cast<int>(status.error_code());
 }
 
-TEST(ServerLifecycleTest, HealthAndReflectionAreServed) {
-  auto server = StartServerOrDie();
+void ExpectHealthAndReflection(const std::vector<std::string>& args) {
+  auto server = StartServerOrDie(args);
   EXPECT_EQ(HealthCheck(server->grpc_address(), ""), kServing);
   EXPECT_EQ(HealthCheck(server->grpc_address(), "lander.v1.LanderService"), kServing);
   EXPECT_EQ(HealthCheck(server->grpc_address(), "no.such.Service"),
@@ -149,6 +151,19 @@ TEST(ServerLifecycleTest, HealthAndReflectionAreServed) {
   grpc::Status status;
   call->Finish(&status, reinterpret_cast<void*>(4));
   ASSERT_TRUE(cq.Next(&tag, &ok));
+}
+
+TEST(ServerLifecycleTest, HealthAndReflectionAreServed) { ExpectHealthAndReflection({}); }
+
+// Probes and grpcurl carry no token: health and reflection stay open with --auth-tokens (here
+// an empty file, so no LanderService call at all would be let in).
+TEST(ServerLifecycleTest, HealthAndReflectionNeedNoToken) {
+  char path[] = "/tmp/lander-no-tokens-XXXXXX";
+  const int fd = mkstemp(path);
+  ASSERT_GE(fd, 0);
+  close(fd);
+  ExpectHealthAndReflection({"--auth-tokens", path});
+  unlink(path);
 }
 
 TEST(ServerLifecycleTest, LeasedVectorsAreReclaimedWhenIdle) {
