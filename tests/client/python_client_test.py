@@ -3,19 +3,24 @@
 """An independent client: Python with Debian's python3-grpcio and stubs generated from
 proto/lander/v1/lander.proto by protoc + grpc_python_plugin at build time. Starts its own
 lander-server on ephemeral loopback ports, then makes, resets and steps envs over unary calls
-and over the Session stream, and checks the status codes of bad requests.
+and over the Session stream, and checks the status codes of bad requests. A second server runs
+with TLS (certificates from scripts/make-test-pki.sh) and bearer tokens (--auth-tokens), reached
+with grpc.ssl_channel_credentials and grpc.access_token_call_credentials.
 
 Environment: LANDER_SERVER_BINARY (the lander-server to run); PYTHONPATH must contain the
 generated stubs (lander/v1/lander_pb2.py, lander_pb2_grpc.py, health_pb2.py, health_pb2_grpc.py).
 """
 
 import os
+import hashlib
 import queue
 import re
+import secrets
 import select
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import unittest
 
@@ -31,30 +36,42 @@ SERVER = None
 ADDRESS = None
 
 
-def setUpModule():
-    global SERVER, ADDRESS
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def start_server(*flags):
+    """Starts lander-server on ephemeral loopback ports; returns (process, grpc address)."""
     binary = os.environ["LANDER_SERVER_BINARY"]
-    SERVER = subprocess.Popen(
-        [binary, "--listen", "127.0.0.1:0", "--metrics", "127.0.0.1:0"],
+    server = subprocess.Popen(
+        [binary, "--listen", "127.0.0.1:0", "--metrics", "127.0.0.1:0", *flags],
         stdout=subprocess.PIPE, text=True)
-    ready, _, _ = select.select([SERVER.stdout], [], [], 15.0)
-    line = SERVER.stdout.readline().strip() if ready else ""
+    ready, _, _ = select.select([server.stdout], [], [], 15.0)
+    line = server.stdout.readline().strip() if ready else ""
     match = re.fullmatch(r"lander-server listening grpc=(\S+) metrics=(\S+)", line)
     if not match:
-        SERVER.kill()
+        server.kill()
         raise RuntimeError(f"lander-server did not print its ready line, got {line!r}")
-    ADDRESS = match.group(1)
+    return server, match.group(1)
 
 
-def tearDownModule():
-    SERVER.send_signal(signal.SIGTERM)
+def stop_server(server):
+    server.send_signal(signal.SIGTERM)
     try:
-        code = SERVER.wait(timeout=15)
+        code = server.wait(timeout=15)
     except subprocess.TimeoutExpired:
-        SERVER.kill()
+        server.kill()
         raise
     if code != 0:
         raise RuntimeError(f"lander-server exited with {code} after SIGTERM")
+
+
+def setUpModule():
+    global SERVER, ADDRESS
+    SERVER, ADDRESS = start_server()
+
+
+def tearDownModule():
+    stop_server(SERVER)
 
 
 class SessionStream:
@@ -180,6 +197,69 @@ class PythonClientTest(unittest.TestCase):
         self.assertEqual(reply.WhichOneof("response"), "step")
         self.assertEqual(len(reply.step.observations), 3 * OBS)
         session.close()
+
+
+class SecureServerTest(unittest.TestCase):
+    """TLS and a bearer token, as an operator would expose the server (docs/security.md)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.TemporaryDirectory(prefix="lander-python-tls-")
+        pki = cls.dir.name
+        subprocess.run(["bash", os.path.join(REPO, "scripts", "make-test-pki.sh"), pki],
+                       check=True, stdout=subprocess.DEVNULL)
+        cls.token = secrets.token_hex(32)
+        tokens = os.path.join(pki, "tokens")
+        with open(tokens, "w") as f:
+            f.write(hashlib.sha256(cls.token.encode()).hexdigest() + " python max_envs=8\n")
+        with open(os.path.join(pki, "ca.pem"), "rb") as f:
+            cls.ca = f.read()
+        cls.server, cls.address = start_server(
+            "--tls-cert", os.path.join(pki, "server.pem"),
+            "--tls-key", os.path.join(pki, "server.key"), "--auth-tokens", tokens)
+
+    @classmethod
+    def tearDownClass(cls):
+        stop_server(cls.server)
+        cls.dir.cleanup()
+
+    def stub(self, token):
+        credentials = grpc.ssl_channel_credentials(root_certificates=self.ca)
+        if token is not None:
+            credentials = grpc.composite_channel_credentials(
+                credentials, grpc.access_token_call_credentials(token))
+        channel = grpc.secure_channel(self.address, credentials)
+        self.addCleanup(channel.close)
+        return lander_pb2_grpc.LanderServiceStub(channel)
+
+    def test_token_over_tls_makes_and_steps(self):
+        session = SessionStream(self.stub(self.token))
+        session.send(make=lander_pb2.MakeRequest(num_envs=2))
+        vid = session.receive().make.vector_id
+        session.send(reset=lander_pb2.ResetRequest(vector_id=vid, seed=1))
+        session.send(step=lander_pb2.StepRequest(vector_id=vid, discrete_actions=[0, 1]))
+        self.assertEqual(session.receive().WhichOneof("response"), "reset")
+        self.assertEqual(len(session.receive().step.observations), 2 * OBS)
+        # The token's max_envs=8 is this client's quota.
+        session.send(make=lander_pb2.MakeRequest(num_envs=7))
+        reply = session.receive()
+        self.assertEqual(reply.error.code, grpc.StatusCode.RESOURCE_EXHAUSTED.value[0])
+        session.close()
+
+    def test_missing_or_wrong_token_is_unauthenticated(self):
+        for token in (None, secrets.token_hex(32)):
+            with self.assertRaises(grpc.RpcError) as caught:
+                self.stub(token).GetSpec(lander_pb2.GetSpecRequest(), timeout=10)
+            self.assertEqual(caught.exception.code(), grpc.StatusCode.UNAUTHENTICATED)
+
+    def test_plaintext_is_refused(self):
+        channel = grpc.insecure_channel(self.address)
+        self.addCleanup(channel.close)
+        with self.assertRaises(grpc.RpcError) as caught:
+            lander_pb2_grpc.LanderServiceStub(channel).GetSpec(
+                lander_pb2.GetSpecRequest(), timeout=10,
+                metadata=(("authorization", "Bearer " + self.token),))
+        self.assertEqual(caught.exception.code(), grpc.StatusCode.UNAVAILABLE)
 
 
 if __name__ == "__main__":
