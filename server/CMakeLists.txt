@@ -24,7 +24,7 @@ add_library(lander_service STATIC
 target_include_directories(lander_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lander_service PUBLIC
   lander_sim lander_token_file lander_render lander_proto gRPC::grpc++ protobuf::libprotobuf
-  prometheus-cpp::core spdlog::spdlog CLI11::CLI11 OpenSSL::SSL OpenSSL::Crypto)
+  prometheus-cpp::core prometheus-cpp::pull spdlog::spdlog CLI11::CLI11 OpenSSL::SSL OpenSSL::Crypto)
 
 add_executable(lander-server main.cc)
 target_link_libraries(lander-server PRIVATE

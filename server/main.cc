@@ -68,6 +68,14 @@ int Serve(const Flags& flags) {
       spdlog::critical("cannot serve metrics on {}: {}", flags.metrics, e.what());
       return 1;
     }
+    if (!flags.security.metrics_auth.empty()) {
+      const lander::Status s =
+          lander::server::ProtectMetrics(flags.security.metrics_auth, exposer.get());
+      if (!s.ok()) {
+        spdlog::critical("{}", s.message());
+        return 2;
+      }
+    }
     exposer->RegisterCollectable(metrics.registry());
     const auto ports = exposer->GetListeningPorts();
     metrics_address =

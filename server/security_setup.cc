@@ -2,6 +2,8 @@
 
 #include "server/security_setup.h"
 
+#include <openssl/crypto.h>
+#include <openssl/sha.h>
 #include <spdlog/spdlog.h>
 
 namespace lander::server {
@@ -24,6 +26,8 @@ void AddSecurityFlags(CLI::App* app, SecurityFlags* flags) {
   app->add_flag("--insecure", flags->insecure,
                 "Allow a non-loopback --listen without TLS and tokens (anyone who can reach the "
                 "port can use and spy on the service)");
+  app->add_option("--metrics-auth", flags->metrics_auth,
+                  "Require HTTP basic auth on /metrics: lines '<sha256-hex-of-password> <user>'");
 }
 
 Status SetUpSecurity(const std::string& listen, const SecurityFlags& flags,
@@ -59,6 +63,26 @@ Status SetUpSecurity(const std::string& listen, const SecurityFlags& flags,
     }
     out->auth = std::make_unique<Authenticator>(flags.auth_tokens, std::move(entries), registry);
   }
+  return Status::Ok();
+}
+
+Status ProtectMetrics(const std::string& path, prometheus::Exposer* exposer) {
+  std::vector<TokenEntry> users;
+  LANDER_RETURN_IF_ERROR(Authenticator::ReadTokenFile(path, &users));
+  if (users.empty()) return Status::InvalidArgument("--metrics-auth " + path + " holds no user");
+  exposer->RegisterAuth(
+      [users = std::move(users)](const std::string& user, const std::string& password) {
+        TokenDigest digest;
+        SHA256(reinterpret_cast<const unsigned char*>(password.data()), password.size(),
+               digest.data());
+        bool ok = false;
+        for (const TokenEntry& entry : users) {
+          const bool same = CRYPTO_memcmp(entry.digest.data(), digest.data(), digest.size()) == 0;
+          ok |= same && entry.client_id == user;
+        }
+        return ok;
+      },
+      "lander-server metrics");
   return Status::Ok();
 }
 

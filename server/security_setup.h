@@ -10,6 +10,7 @@
 #ifndef LANDER_SERVER_SECURITY_SETUP_H_
 #define LANDER_SERVER_SECURITY_SETUP_H_
 
+#include <prometheus/exposer.h>
 #include <prometheus/registry.h>
 
 #include <CLI/CLI.hpp>
@@ -26,6 +27,8 @@ struct SecurityFlags {
   TlsFiles tls;
   std::string auth_tokens;  // token file; empty = no authentication
   bool insecure = false;
+  // HTTP basic auth for /metrics: lines '<sha256-hex-of-password> <user>'; empty = open.
+  std::string metrics_auth;
 };
 
 void AddSecurityFlags(CLI::App* app, SecurityFlags* flags);
@@ -41,6 +44,11 @@ struct ServerSecurity {
 // INVALID_ARGUMENT, saying what to change, if anything is wrong.
 Status SetUpSecurity(const std::string& listen, const SecurityFlags& flags,
                      prometheus::Registry* registry, ServerSecurity* out);
+
+// Makes `exposer` ask for HTTP basic auth with a user and password from the --metrics-auth
+// file (same format as --auth-tokens: the password's SHA-256, then the user name). The file is
+// read once, at start. INVALID_ARGUMENT for a bad file.
+Status ProtectMetrics(const std::string& path, prometheus::Exposer* exposer);
 
 // SIGHUP: re-reads the token file (if any); on error keeps the old tokens and logs why.
 void ReloadOnHangup(Authenticator* auth);

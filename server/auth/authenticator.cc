@@ -6,6 +6,7 @@
 #include <openssl/sha.h>
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <fstream>
 #include <sstream>
 
@@ -74,8 +75,21 @@ size_t Authenticator::token_count() const { return Snapshot()->size(); }
 
 void Authenticator::Fail(std::string_view reason, std::string_view peer, std::string_view method) {
   if (failures_ != nullptr) failures_->Add({{"reason", std::string(reason)}}).Increment();
-  spdlog::warn("refused {} from {}: {}", method, peer,
-               reason == "scope" ? "read-only token" : std::string(reason) + " token");
+  // At most one line per second, so a client hammering with a bad token cannot flood the log;
+  // the metric counts every refusal.
+  const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          std::chrono::steady_clock::now().time_since_epoch())
+                          .count();
+  int64_t last = last_log_ns_.load(std::memory_order_relaxed);
+  if (now - last < 1'000'000'000 || !last_log_ns_.compare_exchange_strong(last, now)) {
+    suppressed_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  const int64_t more = suppressed_.exchange(0, std::memory_order_relaxed);
+  spdlog::warn(
+      "refused {} from {}: {}{}", method, peer,
+      reason == "scope" ? "read-only token" : std::string(reason) + " token",
+      more > 0 ? " (and " + std::to_string(more) + " refusals not logged in the last second)" : "");
 }
 
 Status Authenticator::Authenticate(const std::string_view* value, std::string_view peer,

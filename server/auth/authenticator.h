@@ -7,8 +7,8 @@
 // Tokens are never stored: a presented token is hashed with SHA-256 and its digest compared
 // with every entry's in constant time (CRYPTO_memcmp, no early exit), so neither the timing
 // nor a leaked file reveals a token. Failures are counted in
-// lander_auth_failures_total{reason="missing"|"malformed"|"unknown"|"scope"} and logged with
-// the peer's address, never with what it sent.
+// lander_auth_failures_total{reason="missing"|"malformed"|"unknown"|"scope"} and logged (at
+// most one line a second) with the peer's address, never with what it sent.
 //
 // Thread-safety: all methods may be called from any thread. Reload swaps the whole token set
 // at once: a call sees either the old set or the new one.
@@ -19,6 +19,8 @@
 #include <prometheus/counter.h>
 #include <prometheus/registry.h>
 
+#include <atomic>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
@@ -74,6 +76,8 @@ class Authenticator {
 
   const std::string path_;
   prometheus::Family<prometheus::Counter>* failures_ = nullptr;
+  std::atomic<int64_t> last_log_ns_{INT64_MIN / 2};  // steady_clock of the last refusal logged
+  std::atomic<int64_t> suppressed_{0};               // refusals not logged since
 
   mutable std::mutex mu_;
   std::shared_ptr<const std::vector<TokenEntry>> entries_;  // guarded by mu_

@@ -298,7 +298,7 @@ TEST_F(SecurityTest, CallsWithoutAValidTokenAreRefusedAndChangeNothing) {
   EXPECT_EQ(step.observations, twin_step.observations);
   // Failures are logged with the peer, never with the token.
   const std::string log = ServerLog();
-  EXPECT_NE(log.find("refused Make from ipv4:127.0.0.1:"), std::string::npos) << log;
+  EXPECT_NE(log.find("refused GetSpec from ipv4:127.0.0.1:"), std::string::npos) << log;
   EXPECT_EQ(log.find("guessed-token"), std::string::npos) << log;
 }
 
@@ -455,6 +455,30 @@ TEST_F(SecurityTest, PortsAboveTheRangeAreRefusedAndUnixSocketsPrintADialableAdd
   ASSERT_NE(server, nullptr);
   EXPECT_EQ(server->grpc_address(), target);
   EXPECT_TRUE(GetSpec(ChannelTo(server->grpc_address(), {})).ok());
+}
+
+// The HTTP status curl gets for /metrics with `user_password` ("" = no credentials).
+std::string CurlStatus(const std::string& address, const std::string& user_password) {
+  const std::string command = "curl -s -o /dev/null -w '%{http_code}' " +
+                              (user_password.empty() ? "" : "-u '" + user_password + "' ") +
+                              "http://" + address + "/metrics";
+  std::string out;
+  if (FILE* pipe = popen(command.c_str(), "r"); pipe != nullptr) {
+    char buffer[64];
+    while (fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
+    pclose(pipe);
+  }
+  return out;
+}
+
+TEST_F(SecurityTest, MetricsAuthAsksForBasicAuth) {
+  WriteFileAtomically(dir_ / "metrics-users", Line("scrape-password", "prometheus"));
+  auto server = Start({"--metrics-auth", (dir_ / "metrics-users").string()});
+  ASSERT_NE(server, nullptr);
+  EXPECT_EQ(CurlStatus(server->metrics_address(), ""), "401");
+  EXPECT_EQ(CurlStatus(server->metrics_address(), "prometheus:wrong"), "401");
+  EXPECT_EQ(CurlStatus(server->metrics_address(), "someone:scrape-password"), "401");
+  EXPECT_EQ(CurlStatus(server->metrics_address(), "prometheus:scrape-password"), "200");
 }
 
 // ---- The trainer ---------------------------------------------------------------------------
