@@ -19,6 +19,8 @@
 //   lander_rpc_duration_seconds{method,transport}      request latency, handler to finish
 //   lander_rpc_errors_total{method,transport,code}     failed requests by status code
 //   lander_server_info{version}               constant 1
+// With --auth-tokens, server/auth/authenticator.h adds lander_auth_failures_total{reason} to
+// this registry.
 // `transport` is "unary" for the unary RPCs and "session" for requests inside a Session
 // stream; `method` is GetSpec, Make, Reset, Step, Close or Render.
 //
