@@ -62,4 +62,5 @@ foreach(part proto server client trainer)
 endforeach()
 if(LANDER_BUILD_TESTS)
   add_subdirectory(tests)
+  add_subdirectory(python)  # the Python client package and its tests
 endif()

@@ -1,0 +1,51 @@
+# Copyright 2026 The Lunar Lander Service Authors.
+"""lander_client: Gymnasium's LunarLander-v3 served by lander-server, as a Gymnasium vector
+env (RemoteVectorEnv), a single env (RemoteEnv) and a Stable-Baselines3 VecEnv (SB3VecEnv).
+
+    import lander_client
+    envs = lander_client.make_vec("LunarLander-v3", num_envs=64, address="127.0.0.1:50051")
+
+See docs/python.md for the API, the error mapping and the autoreset modes.
+"""
+
+from lander_client.connection import DEFAULT_ADDRESS, ConnectionOptions
+from lander_client.env import RemoteEnv
+from lander_client.errors import (AbortedError, DeadlineExceededError, FailedPreconditionError,
+                                  InvalidArgumentError, LanderError, NotFoundError,
+                                  PermissionDeniedError, ResourceExhaustedError,
+                                  UnauthenticatedError, UnavailableError)
+from lander_client.heuristic import heuristic_actions, heuristic_continuous_actions
+from lander_client.sb3 import SB3VecEnv, make_sb3_vec_env
+from lander_client.spaces import HAVE_GYMNASIUM, AutoresetMode
+from lander_client.vector_env import RemoteVectorEnv
+
+__version__ = "0.1.0"
+
+ENV_IDS = {"LunarLander-v3": False, "LunarLanderContinuous-v3": True}
+
+
+def _continuous(env_id, kwargs):
+    if env_id not in ENV_IDS:
+        raise ValueError(f"unknown env id {env_id!r}: lander-server hosts {', '.join(ENV_IDS)}")
+    return kwargs.pop("continuous", ENV_IDS[env_id])
+
+
+def make_vec(env_id="LunarLander-v3", num_envs=1, address=DEFAULT_ADDRESS, **kwargs):
+    """gymnasium.make_vec's shape: a RemoteVectorEnv of `num_envs` envs of `env_id`."""
+    continuous = _continuous(env_id, kwargs)
+    return RemoteVectorEnv(num_envs, address, continuous=continuous, **kwargs)
+
+
+def make(env_id="LunarLander-v3", address=DEFAULT_ADDRESS, **kwargs):
+    """gymnasium.make's shape: a RemoteEnv of `env_id`."""
+    continuous = _continuous(env_id, kwargs)
+    return RemoteEnv(address, continuous=continuous, **kwargs)
+
+
+__all__ = [
+    "AbortedError", "AutoresetMode", "ConnectionOptions", "DEFAULT_ADDRESS",
+    "DeadlineExceededError", "FailedPreconditionError", "HAVE_GYMNASIUM", "InvalidArgumentError",
+    "LanderError", "NotFoundError", "PermissionDeniedError", "RemoteEnv", "RemoteVectorEnv",
+    "ResourceExhaustedError", "SB3VecEnv", "UnauthenticatedError", "UnavailableError",
+    "heuristic_actions", "heuristic_continuous_actions", "make", "make_sb3_vec_env", "make_vec",
+]

@@ -1,0 +1,88 @@
+# Copyright 2026 The Lunar Lander Service Authors.
+"""RemoteEnv: one LunarLander-v3 on lander-server with gymnasium.Env's contract, as
+gymnasium.make("LunarLander-v3") gives it (TimeLimit at 1,000 steps by default).
+
+    with RemoteEnv("127.0.0.1:50051") as env:
+        obs, info = env.reset(seed=0)
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+
+It is a vector of one env with autoreset DISABLED, so after an episode ends, step() raises
+FailedPreconditionError until reset() is called (Gymnasium would let the physics run on).
+"""
+
+import numpy as np
+
+from lander_client import connection as conn
+from lander_client import spaces
+from lander_client.vector_env import RENDER_FPS, RemoteVectorEnv, refuse_pickle
+
+if spaces.HAVE_GYMNASIUM:  # pragma: no cover
+    import gymnasium
+    _EnvBase = gymnasium.Env
+else:
+    _EnvBase = object
+
+
+class RemoteEnv(_EnvBase):
+    """A single remote env. Keywords as RemoteVectorEnv's (env options, render_mode,
+    connection options), without num_envs, autoreset_mode and streams."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}
+
+    def __init__(self, address=conn.DEFAULT_ADDRESS, **kwargs):
+        for key in ("num_envs", "autoreset_mode", "streams"):
+            if key in kwargs:
+                raise TypeError(f"RemoteEnv takes no {key!r}: it is one env; use "
+                                f"RemoteVectorEnv for several")
+        self._vector = RemoteVectorEnv(1, address, autoreset_mode=spaces.AutoresetMode.DISABLED,
+                                       **kwargs)
+        self.observation_space = self._vector.single_observation_space
+        self.action_space = self._vector.single_action_space
+        self.render_mode = self._vector.render_mode
+        self.max_episode_steps = self._vector.max_episode_steps
+        self.continuous = self._vector.continuous
+        self.spec = None
+
+    @property
+    def unwrapped(self):
+        return self
+
+    @property
+    def closed(self):
+        return self._vector.closed
+
+    def reset(self, *, seed=None, options=None):
+        """(observation (8,) float32, info {}). seed: None or a non-negative int."""
+        obs, _ = self._vector.reset(seed=None if seed is None else [seed])
+        return obs[0], {}
+
+    def step(self, action):
+        """(observation, reward float, terminated bool, truncated bool, info {})."""
+        shaped = np.asarray(action).reshape(1, 2) if self.continuous else np.asarray(action).reshape(1)
+        obs, rewards, terminated, truncated, _ = self._vector.step(shaped)
+        return obs[0], float(rewards[0]), bool(terminated[0]), bool(truncated[0]), {}
+
+    def render(self):
+        """The current frame, (400, 600, 3) uint8. Needs render_mode="rgb_array"."""
+        return self._vector.render()[0]
+
+    def close(self):
+        vector = getattr(self, "_vector", None)
+        if vector is not None:
+            vector.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def __del__(self):
+        pass  # the vector's own __del__ ends its stream
+
+    def __reduce_ex__(self, protocol):
+        refuse_pickle(self)
+
+    def __repr__(self):
+        return f"RemoteEnv(address={self._vector.connection.address!r}, continuous={self.continuous})"

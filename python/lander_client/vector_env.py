@@ -1,0 +1,463 @@
+# Copyright 2026 The Lunar Lander Service Authors.
+"""RemoteVectorEnv: Gymnasium 1.x's VectorEnv contract over lander-server's Session stream.
+
+    with RemoteVectorEnv(64, "127.0.0.1:50051") as envs:
+        obs, infos = envs.reset(seed=42)          # env i is seeded with 42 + i
+        obs, rewards, terminations, truncations, infos = envs.step(envs.action_space.sample())
+
+Arrays have Gymnasium's dtypes: observations float32 (num_envs, 8), rewards float64,
+terminations and truncations bool. Every array returned is owned by the caller.
+
+The envs live on the server as one vector per stream: `streams=k` splits them into k
+contiguous parts, each on its own Session (and TCP connection), stepped concurrently. A
+refused request (InvalidArgumentError, ...) changes nothing and the env stays usable; with
+several streams, actions are checked here first so that no part is stepped when another
+part would refuse.
+
+Thread-safety: one thread at a time. Not picklable (it owns live streams): make one in each
+process instead.
+"""
+
+import numpy as np
+
+from lander_client import _wire
+from lander_client import connection as conn
+from lander_client import errors
+from lander_client import lander_pb2 as pb
+from lander_client import spaces
+from lander_client._session import Session, unwrap
+
+if spaces.HAVE_GYMNASIUM:  # pragma: no cover - not importable in the tests
+    import gymnasium.vector
+    _VectorEnvBase = gymnasium.vector.VectorEnv
+else:
+    _VectorEnvBase = object
+
+_AUTORESET_PROTO = {
+    "NextStep": pb.AUTORESET_MODE_NEXT_STEP,
+    "SameStep": pb.AUTORESET_MODE_SAME_STEP,
+    "Disabled": pb.AUTORESET_MODE_DISABLED,
+}
+RENDER_FPS = 50  # LunarLander's metadata["render_fps"]
+
+
+def refuse_pickle(obj):
+    raise TypeError(
+        f"{type(obj).__name__} cannot be pickled or copied: it owns live gRPC streams to "
+        f"lander-server. Pass the address and options to the other process (or a function that "
+        f"makes the env) and make a new env there.")
+
+
+class _Part:
+    """One server-side vector on its own Session: envs offset .. offset + num_envs - 1."""
+
+    def __init__(self, channel, session, vector_id, offset, num_envs):
+        self.channel = channel
+        self.session = session
+        self.vector_id = vector_id
+        self.offset = offset
+        self.num_envs = num_envs
+        self.encoder = _wire.StepEncoder(vector_id)
+
+    def close(self):
+        """Closes the vector and ends the stream; never raises."""
+        try:
+            if not self.session.broken:
+                while self.session.pending:
+                    self.session.receive()
+                self.session.call(pb.SessionRequest(close=pb.CloseRequest(
+                    vector_id=self.vector_id)))
+        except errors.LanderError:
+            pass
+        finally:
+            self.session.end()
+            self.channel.close()
+
+    def abort(self):
+        """Cancels the stream (the server then closes the vector) without waiting."""
+        self.session.abort()  # channel.close() could block at interpreter exit
+
+
+def env_options(continuous, gravity, enable_wind, wind_power, turbulence_power,
+                max_episode_steps, render):
+    """pb.EnvOptions; None leaves a field at Gymnasium's default."""
+    options = pb.EnvOptions(continuous=bool(continuous), enable_wind=bool(enable_wind),
+                            render=bool(render))
+    for name, value in (("gravity", gravity), ("wind_power", wind_power),
+                        ("turbulence_power", turbulence_power)):
+        if value is not None:
+            setattr(options, name, float(value))
+    if max_episode_steps is not None:
+        options.max_episode_steps = int(max_episode_steps)
+    return options
+
+
+class RemoteVectorEnv(_VectorEnvBase):
+    """`num_envs` LunarLander-v3 envs on lander-server at `address`.
+
+    Env options are make()'s keyword arguments (None: Gymnasium's default). autoreset_mode:
+    AutoresetMode.NEXT_STEP (default), SAME_STEP or DISABLED, or their names.
+    render_mode="rgb_array" makes render() return frames. streams: server-side vectors
+    (Session streams) the envs are split over. Connection keywords: see ConnectionOptions,
+    or pass `connection=ConnectionOptions(...)`.
+    """
+
+    def __init__(self, num_envs=1, address=conn.DEFAULT_ADDRESS, *, continuous=False,
+                 gravity=None, enable_wind=False, wind_power=None, turbulence_power=None,
+                 max_episode_steps=None, autoreset_mode=spaces.AutoresetMode.NEXT_STEP,
+                 render_mode=None, streams=1, connection=None, **connection_options):
+        self._parts = []
+        self.closed = True
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
+            raise TypeError(f"num_envs must be an int, got {num_envs!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode {render_mode!r} is not supported: use None or "
+                             f"'rgb_array' (frames come from the server's Render RPC)")
+        self.num_envs = int(num_envs)
+        mode = spaces.autoreset_mode(autoreset_mode)
+        self.connection = connection or conn.ConnectionOptions(address, **connection_options)
+        self.render_mode = render_mode
+        self.metadata = {"autoreset_mode": mode, "render_modes": ["rgb_array"],
+                         "render_fps": RENDER_FPS}
+        self.spec = None
+        self.continuous = bool(continuous)
+        self._options = env_options(continuous, gravity, enable_wind, wind_power,
+                                    turbulence_power, max_episode_steps,
+                                    render_mode == "rgb_array")
+        self._step_pending = False
+        self._finished = np.zeros(max(self.num_envs, 0), np.bool_)
+        self.closed = False
+        try:
+            self._open(max(1, min(int(streams), self.num_envs)), mode)
+        except BaseException:
+            self.close()
+            raise
+        self._make_spaces()
+
+    # ---- construction -----------------------------------------------------------------------
+
+    def _open(self, streams, mode):
+        metadata = self.connection.metadata()
+        sizes = [self.num_envs // streams + (k < self.num_envs % streams)
+                 for k in range(streams)]
+        offset = 0
+        for k, size in enumerate(sizes):
+            channel = conn.make_channel(self.connection, connection_index=k)
+            try:
+                conn.wait_ready(channel, self.connection)
+                session = Session(channel, metadata)
+            except BaseException:
+                channel.close()
+                raise
+            try:
+                if k == 0:
+                    self.server_spec = session.call(pb.SessionRequest(
+                        get_spec=pb.GetSpecRequest()))
+                made = session.call(pb.SessionRequest(make=pb.MakeRequest(
+                    options=self._options, num_envs=size if self.num_envs > 0 else self.num_envs,
+                    autoreset_mode=_AUTORESET_PROTO[mode.value])))
+            except BaseException:
+                session.end()
+                channel.close()
+                raise
+            self._parts.append(_Part(channel, session, made.vector_id, offset, size))
+            offset += size
+
+    def _make_spaces(self):
+        box = self.server_spec.observation_space
+        self.single_observation_space = spaces.Box(np.array(box.low, np.float32),
+                                                   np.array(box.high, np.float32),
+                                                   dtype=np.float32)
+        if self.continuous:
+            act = self.server_spec.continuous_action_space
+            self.single_action_space = spaces.Box(np.array(act.low, np.float32),
+                                                  np.array(act.high, np.float32),
+                                                  dtype=np.float32)
+        else:
+            self.single_action_space = spaces.Discrete(self.server_spec.discrete_actions)
+        self.observation_space = spaces.batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = spaces.batch_space(self.single_action_space, self.num_envs)
+        limit = self._options.max_episode_steps if self._options.HasField(
+            "max_episode_steps") else self.server_spec.default_max_episode_steps
+        self.max_episode_steps = limit
+
+    @property
+    def autoreset_mode(self):
+        return self.metadata["autoreset_mode"]
+
+    @property
+    def vector_ids(self):
+        """The server's handles of this env's vectors, one per stream."""
+        return [part.vector_id for part in self._parts]
+
+    @property
+    def unwrapped(self):
+        return self
+
+    # ---- reset ------------------------------------------------------------------------------
+
+    def reset(self, *, seed=None, options=None):
+        """Resets every env, or with options={"reset_mask": bool array} only the envs marked
+        True (the others keep their state and report their last observation). seed: None
+        (continue each env's random stream), an int (env i gets seed + i) or a list of one
+        int-or-None per env. Returns (observations, infos); infos is {} as Gymnasium's."""
+        self._check_idle()
+        mask = None if not options else options.get("reset_mask")
+        if mask is not None:
+            mask = np.asarray(mask)
+            if mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
+                raise errors.InvalidArgumentError(
+                    f"reset_mask must be a bool array of shape ({self.num_envs},), got dtype "
+                    f"{mask.dtype} shape {mask.shape}")
+        obs = None
+        for seeds, phase_mask in self._reset_phases(seed, mask):
+            obs = self._reset_once(seeds, phase_mask)
+        if mask is None:
+            self._finished[:] = False
+        else:
+            self._finished[mask] = False
+        return obs, {}
+
+    def _reset_phases(self, seed, mask):
+        """[(seeds or None, mask or None)]: one reset request per phase, two when a seed list
+        mixes ints and None (the seeded envs first, then the unseeded ones)."""
+        if seed is None:
+            return [(None, mask)]
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise errors.InvalidArgumentError(
+                    f"got {len(seeds)} seeds for {self.num_envs} envs: give one per env, or a "
+                    f"single int (env i gets seed + i)")
+        for s in seeds:
+            if s is not None and (isinstance(s, bool) or not isinstance(s, (int, np.integer))
+                                  or not 0 <= int(s) < 2**64):
+                raise errors.InvalidArgumentError(
+                    f"seed {s!r} is not an integer in [0, 2**64): seeds must be non-negative "
+                    f"integers (or None for no seed)")
+        seeded = np.array([s is not None for s in seeds])
+        values = np.array([0 if s is None else int(s) for s in seeds], np.uint64)
+        if seeded.all():
+            return [(values, mask)]
+        selected = np.ones(self.num_envs, np.bool_) if mask is None else mask
+        phases = []
+        if (selected & seeded).any():
+            phases.append((values, selected & seeded))
+        phases.append((None, selected & ~seeded))
+        return phases
+
+    def _reset_once(self, seeds, mask):
+        for part in self._parts:
+            request = pb.SessionRequest()
+            reset = request.reset
+            reset.vector_id = part.vector_id
+            window = slice(part.offset, part.offset + part.num_envs)
+            if seeds is not None:
+                reset.seeds.extend(int(s) for s in seeds[window])
+            if mask is not None:
+                reset.mask.extend(bool(m) for m in mask[window])
+            part.session.send(request.SerializeToString())
+        replies = self._receive_all("reset")
+        return self._concat([r.observations for r in replies])
+
+    # ---- step -------------------------------------------------------------------------------
+
+    def step_async(self, actions):
+        """Sends the step without waiting for its result (fetch it with step_wait), so that the
+        caller's work overlaps the server's physics."""
+        self._check_idle()
+        actions = self._action_array(actions)
+        if len(self._parts) > 1:
+            self._check_actions(actions)
+        width = 2 if self.continuous else 1
+        for part in self._parts:
+            window = actions[part.offset * width:(part.offset + part.num_envs) * width]
+            part.session.send(part.encoder.continuous(window) if self.continuous else
+                              part.encoder.discrete(window))
+        self._step_pending = True
+
+    def step_wait(self):
+        """The result of the step sent by step_async: (observations, rewards, terminations,
+        truncations, infos)."""
+        if not self._step_pending:
+            raise errors.FailedPreconditionError("step_wait without a pending step_async")
+        self._step_pending = False
+        replies = self._receive_all("step")
+        if len(replies) == 1:
+            r = replies[0]
+            obs, rewards, terminated, truncated = (r.observations, r.rewards, r.terminated,
+                                                   r.truncated)
+        else:
+            obs = self._concat([r.observations for r in replies])
+            rewards = np.concatenate([r.rewards for r in replies])
+            terminated = np.concatenate([r.terminated for r in replies])
+            truncated = np.concatenate([r.truncated for r in replies])
+        infos = {}
+        if self.metadata["autoreset_mode"] is spaces.AutoresetMode.SAME_STEP:
+            infos = self._final_infos(replies)
+        elif self.metadata["autoreset_mode"] is spaces.AutoresetMode.DISABLED:
+            self._finished |= terminated | truncated
+        return obs, rewards, terminated, truncated, infos
+
+    def step(self, actions):
+        """One action per env (ints for Discrete(4), [main, lateral] pairs for the continuous
+        lander). Returns (observations, rewards, terminations, truncations, infos)."""
+        self.step_async(actions)
+        return self.step_wait()
+
+    def _action_array(self, actions):
+        actions = np.asarray(actions)
+        if self.continuous:
+            if actions.dtype.kind not in "fiub":
+                raise errors.InvalidArgumentError(
+                    f"continuous actions must be numbers, got dtype {actions.dtype}")
+            return actions.astype(np.float32, copy=False).reshape(-1)
+        if actions.dtype.kind not in "iu":
+            if actions.dtype.kind != "f" or not np.array_equal(actions, np.floor(actions)):
+                raise errors.InvalidArgumentError(
+                    f"discrete actions must be integers 0..3, got {actions.dtype} values")
+            actions = actions.astype(np.int64)
+        return actions.reshape(-1)
+
+    def _check_actions(self, actions):
+        """With several streams, what the server would refuse is refused here, before any
+        part is stepped (the server's own checks are per part)."""
+        width = 2 if self.continuous else 1
+        if actions.size != self.num_envs * width:
+            raise errors.InvalidArgumentError(
+                f"got {actions.size} {'continuous action values' if self.continuous else 'discrete actions'} "
+                f"for a vector of {self.num_envs} envs: send {self.num_envs * width}")
+        if self.continuous:
+            bad = np.flatnonzero(~np.isfinite(actions))
+            if bad.size:
+                raise errors.InvalidArgumentError(
+                    f"action of env {bad[0] // 2} has a value that is not finite; send values "
+                    f"in [-1, 1] (finite values outside are clipped)")
+        else:
+            bad = np.flatnonzero((actions < 0) | (actions >= self.single_action_space.n))
+            if bad.size:
+                raise errors.InvalidArgumentError(
+                    f"action of env {bad[0]} is {actions[bad[0]]}, outside the discrete action "
+                    f"space 0..3")
+        if (self.metadata["autoreset_mode"] is spaces.AutoresetMode.DISABLED and
+                self._finished.any()):
+            raise errors.FailedPreconditionError(
+                f"env {np.flatnonzero(self._finished)[0]} has finished its episode and "
+                f"autoreset is DISABLED: reset it (with a mask selecting it) before stepping again")
+
+    def _final_infos(self, replies):
+        """SAME_STEP's infos exactly as Gymnasium's SyncVectorEnv fills them for LunarLander
+        (whose own infos are empty): nothing when no env finished; else final_obs (object
+        array, the last observation where an env finished, None elsewhere), final_info ({}: the
+        finished envs' own infos were empty) and their masks."""
+        has_final = (replies[0].has_final if len(replies) == 1 else
+                     np.concatenate([r.has_final for r in replies]))
+        if not has_final.any():
+            return {}
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        rows = (replies[0].final_observations if len(replies) == 1 else
+                np.concatenate([r.final_observations for r in replies]))
+        for row, i in zip(rows, np.flatnonzero(has_final)):
+            final_obs[i] = row
+        return {"final_obs": final_obs, "_final_obs": has_final.copy(),
+                "final_info": {}, "_final_info": has_final.copy()}
+
+    # ---- render -----------------------------------------------------------------------------
+
+    def render(self):
+        """A tuple of num_envs frames, each (400, 600, 3) uint8 (Gymnasium's rgb_array),
+        drawn by the server. Needs render_mode="rgb_array"."""
+        self._check_idle()
+        if self.render_mode != "rgb_array":
+            raise errors.FailedPreconditionError(
+                "this env was made with render_mode=None: make it with "
+                "render_mode='rgb_array' to get frames")
+        for part in self._parts:
+            for i in range(part.num_envs):
+                part.session.send_message(pb.SessionRequest(render=pb.RenderRequest(
+                    vector_id=part.vector_id, env_index=i, format=pb.IMAGE_FORMAT_RGB)))
+        frames, failure = [], None
+        for part in self._parts:
+            for _ in range(part.num_envs):
+                try:
+                    image = unwrap(pb.SessionResponse.FromString(part.session.receive()))
+                    frames.append(np.frombuffer(image.data, np.uint8).reshape(
+                        image.height, image.width, 3).copy())
+                except errors.LanderError as error:
+                    failure = failure or error
+        if failure is not None:
+            raise failure
+        return tuple(frames)
+
+    # ---- plumbing ---------------------------------------------------------------------------
+
+    def _check_idle(self):
+        if self.closed:
+            raise errors.FailedPreconditionError("this env is closed: make a new one")
+        if self._step_pending:
+            raise errors.FailedPreconditionError(
+                "a step_async is pending: call step_wait before anything else")
+
+    def _receive_all(self, kind):
+        """One reply from every part (all are drained even if one failed); raises the first
+        error."""
+        replies, failure = [], None
+        for part in self._parts:
+            try:
+                got, value = _wire.decode(part.session.receive(), part.num_envs)
+            except errors.LanderError as error:
+                failure = failure or error
+                continue
+            if got == "error":
+                failure = failure or errors.error_for(value.code, value.message)
+            elif got != kind:
+                failure = failure or errors.LanderError(
+                    f"expected a {kind} reply from the server, got {got!r}")
+            else:
+                replies.append(value)
+        if failure is not None:
+            if len(self._parts) > 1 and replies:
+                failure = type(failure)(failure.details + " (with several streams, the other "
+                                        "parts of the vector did complete this request)")
+            raise failure
+        return replies
+
+    @staticmethod
+    def _concat(arrays):
+        return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
+
+    def close(self, **kwargs):
+        """Closes the envs on the server and ends the streams. Idempotent; never raises."""
+        parts, self._parts = self._parts, []
+        for part in parts:
+            part.close()
+        self._step_pending = False
+        self.closed = True
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def __del__(self):
+        # No round trips here: at interpreter exit gRPC's threads may be gone already.
+        parts, self._parts = getattr(self, "_parts", []), []
+        for part in parts:
+            part.abort()
+
+    def __reduce_ex__(self, protocol):
+        refuse_pickle(self)
+
+    def __repr__(self):
+        return (f"RemoteVectorEnv(num_envs={self.num_envs}, address={self.connection.address!r}, "
+                f"continuous={self.continuous}, autoreset_mode={self.autoreset_mode.name}, "
+                f"streams={len(self._parts)})")
+
+    def to_sb3(self):
+        """This vector as a Stable-Baselines3 VecEnv (needs autoreset_mode=SAME_STEP)."""
+        from lander_client.sb3 import SB3VecEnv
+        return SB3VecEnv(self)

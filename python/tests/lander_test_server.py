@@ -1,0 +1,75 @@
+# Copyright 2026 The Lunar Lander Service Authors.
+"""Test support: a real lander-server child process on ephemeral loopback ports, as
+tests/support/server_process.h runs one for the C++ tests.
+
+Environment: LANDER_SERVER_BINARY (the lander-server to run; ctest sets it).
+"""
+
+import ctypes
+import os
+import re
+import select
+import signal
+import subprocess
+import time
+import urllib.request
+
+READY = re.compile(r"lander-server listening grpc=(\S+) metrics=(\S+)")
+
+
+def _die_with_parent():
+    # PR_SET_PDEATHSIG = 1: a test that dies does not leave servers behind.
+    ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)
+
+
+class ServerProcess:
+    """Starts lander-server with `args` (defaults: --listen/--metrics 127.0.0.1:0) and waits
+    for its ready line. `address` and `metrics_address` are the real host:port."""
+
+    def __init__(self, *args, startup_timeout=15.0, binary=None):
+        binary = binary or os.environ["LANDER_SERVER_BINARY"]
+        argv = [binary]
+        if "--listen" not in args:
+            argv += ["--listen", "127.0.0.1:0"]
+        if "--metrics" not in args:
+            argv += ["--metrics", "127.0.0.1:0"]
+        argv += [str(a) for a in args]
+        self.process = subprocess.Popen(argv, stdout=subprocess.PIPE, text=True,
+                                        preexec_fn=_die_with_parent)
+        ready, _, _ = select.select([self.process.stdout], [], [], startup_timeout)
+        line = self.process.stdout.readline().strip() if ready else ""
+        match = READY.fullmatch(line)
+        if not match:
+            self.process.kill()
+            self.process.wait()
+            raise RuntimeError(f"lander-server {argv} did not print its ready line, got {line!r}")
+        self.address, self.metrics_address = match.group(1), match.group(2)
+
+    def metric(self, name):
+        """The value of an unlabelled metric from /metrics."""
+        with urllib.request.urlopen(f"http://{self.metrics_address}/metrics", timeout=5) as r:
+            body = r.read().decode()
+        for line in body.splitlines():
+            if line.startswith(name + " "):
+                return float(line.split()[1])
+        raise KeyError(f"metric {name} not found")
+
+    def wait_metric(self, name, value, timeout=5.0):
+        """Polls until metric `name` equals `value`; returns the last value seen."""
+        deadline = time.monotonic() + timeout
+        while True:
+            seen = self.metric(name)
+            if seen == value or time.monotonic() > deadline:
+                return seen
+            time.sleep(0.02)
+
+    def stop(self):
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+            try:
+                self.process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self.process.stdout.close()
+        return self.process.returncode
