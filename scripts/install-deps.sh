@@ -5,7 +5,7 @@
 set -euo pipefail
 
 # Build and test set. Runtime-only extras (docker, prometheus for promtool, python for the
-# independent client test) are part of the test set because the test command needs them.
+# Python client package and its tests) are part of the test set because the test command needs them.
 BUILD_PKGS=(
   cmake g++ make pkg-config ninja-build
   libgrpc++-dev libgrpc-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
@@ -15,7 +15,8 @@ BUILD_PKGS=(
   libcairo2-dev libgif-dev gnuplot-nox
 )
 TEST_PKGS=(
-  prometheus python3 python3-grpcio python3-numpy curl
+  prometheus python3 python3-grpcio python3-protobuf python3-numpy curl
+  python3-venv python3-pip python3-setuptools
   docker.io docker-compose debootstrap
 )
 
