@@ -35,29 +35,31 @@ def _field(number, payload):
 
 
 class StepEncoder:
-    """SessionRequest{step: StepRequest{vector_id, actions}} bytes for one vector."""
+    """SessionRequest{step: StepRequest{vector_id, actions}} bytes for one vector, or with
+    `unary` the bare StepRequest bytes (for the unary Step RPC)."""
 
-    def __init__(self, vector_id):
+    def __init__(self, vector_id, unary=False):
         self._vector_id = vector_id
+        self._unary = unary
         self._prefix = _varint((1 << 3) | _WIRE_VARINT) + _varint(vector_id)
+
+    def _wrap(self, inner):
+        return inner if self._unary else _field(_REQ_STEP, inner)
 
     def discrete(self, actions):
         """`actions` an integer ndarray. Values in 0..127 are one byte each when packed."""
         if actions.size and (actions.min() < 0 or actions.max() > 127):
             # Multi-byte varints (the server will refuse them): let protobuf encode them.
-            request = pb.SessionRequest()
-            request.step.vector_id = self._vector_id
-            request.step.discrete_actions.extend(int(a) for a in actions)
-            return request.SerializeToString()
+            request = pb.StepRequest(vector_id=self._vector_id)
+            request.discrete_actions.extend(int(a) for a in actions)
+            return self._wrap(request.SerializeToString())
         packed = actions.astype(np.uint8).tobytes()
-        inner = self._prefix + (_field(2, packed) if packed else b"")
-        return _field(_REQ_STEP, inner)
+        return self._wrap(self._prefix + (_field(2, packed) if packed else b""))
 
     def continuous(self, actions):
         """`actions` a float ndarray; sent as float32, row-major [main, lateral] per env."""
         packed = actions.astype("<f4").tobytes()
-        inner = self._prefix + (_field(3, packed) if packed else b"")
-        return _field(_REQ_STEP, inner)
+        return self._wrap(self._prefix + (_field(3, packed) if packed else b""))
 
 
 def _read_varint(data, pos):
@@ -183,3 +185,9 @@ def decode(data, num_envs):
     if kind in ("step", "reset"):
         return kind, _slow_step(value, num_envs)
     return kind, value
+
+
+def decode_step_response(data, num_envs):
+    """A bare StepResponse (the unary Step RPC's reply) as a StepReply."""
+    reply = _fast_step(data, num_envs, 0, len(data), False) if data else None
+    return reply if reply is not None else _slow_step(pb.StepResponse.FromString(data), num_envs)

@@ -18,6 +18,7 @@ Thread-safety: one thread at a time. Not picklable (it owns live streams): make 
 process instead.
 """
 
+import grpc
 import numpy as np
 
 from lander_client import _wire
@@ -39,6 +40,12 @@ _AUTORESET_PROTO = {
     "Disabled": pb.AUTORESET_MODE_DISABLED,
 }
 RENDER_FPS = 50  # LunarLander's metadata["render_fps"]
+STEP_METHOD = "/lander.v1.LanderService/Step"
+STEP_TRANSPORTS = ("unary", "session")
+
+
+def _identity(data):
+    return data
 
 
 def refuse_pickle(obj):
@@ -51,13 +58,15 @@ def refuse_pickle(obj):
 class _Part:
     """One server-side vector on its own Session: envs offset .. offset + num_envs - 1."""
 
-    def __init__(self, channel, session, vector_id, offset, num_envs):
+    def __init__(self, channel, session, vector_id, offset, num_envs, unary):
         self.channel = channel
         self.session = session
         self.vector_id = vector_id
         self.offset = offset
         self.num_envs = num_envs
-        self.encoder = _wire.StepEncoder(vector_id)
+        self.encoder = _wire.StepEncoder(vector_id, unary=unary)
+        self.unary_step = channel.unary_unary(STEP_METHOD, request_serializer=_identity,
+                                              response_deserializer=_identity)
 
     def close(self):
         """Closes the vector and ends the stream; never raises."""
@@ -98,14 +107,19 @@ class RemoteVectorEnv(_VectorEnvBase):
     Env options are make()'s keyword arguments (None: Gymnasium's default). autoreset_mode:
     AutoresetMode.NEXT_STEP (default), SAME_STEP or DISABLED, or their names.
     render_mode="rgb_array" makes render() return frames. streams: server-side vectors
-    (Session streams) the envs are split over. Connection keywords: see ConnectionOptions,
-    or pass `connection=ConnectionOptions(...)`.
+    (Session streams) the envs are split over. step_transport: "unary" (default) sends steps
+    as unary Step calls on the session's vectors, made on the calling thread (gRPC Python's
+    fastest path: no hand-off between threads); "session" sends them on the stream. Either
+    way the vectors belong to their Session and die with it. step_timeout: the deadline of a
+    unary step, seconds. Connection keywords: see ConnectionOptions, or pass
+    `connection=ConnectionOptions(...)`.
     """
 
     def __init__(self, num_envs=1, address=conn.DEFAULT_ADDRESS, *, continuous=False,
                  gravity=None, enable_wind=False, wind_power=None, turbulence_power=None,
                  max_episode_steps=None, autoreset_mode=spaces.AutoresetMode.NEXT_STEP,
-                 render_mode=None, streams=1, connection=None, **connection_options):
+                 render_mode=None, streams=1, step_transport="unary", step_timeout=60.0,
+                 connection=None, **connection_options):
         self._parts = []
         self.closed = True
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
@@ -113,7 +127,13 @@ class RemoteVectorEnv(_VectorEnvBase):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode {render_mode!r} is not supported: use None or "
                              f"'rgb_array' (frames come from the server's Render RPC)")
+        if step_transport not in STEP_TRANSPORTS:
+            raise ValueError(f"step_transport must be one of {STEP_TRANSPORTS}, got "
+                             f"{step_transport!r}")
         self.num_envs = int(num_envs)
+        self.step_transport = step_transport
+        self._step_timeout = step_timeout
+        self._futures = None
         mode = spaces.autoreset_mode(autoreset_mode)
         self.connection = connection or conn.ConnectionOptions(address, **connection_options)
         self.render_mode = render_mode
@@ -137,7 +157,7 @@ class RemoteVectorEnv(_VectorEnvBase):
     # ---- construction -----------------------------------------------------------------------
 
     def _open(self, streams, mode):
-        metadata = self.connection.metadata()
+        metadata = self._metadata = self.connection.metadata()
         sizes = [self.num_envs // streams + (k < self.num_envs % streams)
                  for k in range(streams)]
         offset = 0
@@ -160,7 +180,8 @@ class RemoteVectorEnv(_VectorEnvBase):
                 session.end()
                 channel.close()
                 raise
-            self._parts.append(_Part(channel, session, made.vector_id, offset, size))
+            self._parts.append(_Part(channel, session, made.vector_id, offset, size,
+                                     self.step_transport == "unary"))
             offset += size
 
     def _make_spaces(self):
@@ -267,15 +288,14 @@ class RemoteVectorEnv(_VectorEnvBase):
     def step_async(self, actions):
         """Sends the step without waiting for its result (fetch it with step_wait), so that the
         caller's work overlaps the server's physics."""
-        self._check_idle()
-        actions = self._action_array(actions)
-        if len(self._parts) > 1:
-            self._check_actions(actions)
-        width = 2 if self.continuous else 1
-        for part in self._parts:
-            window = actions[part.offset * width:(part.offset + part.num_envs) * width]
-            part.session.send(part.encoder.continuous(window) if self.continuous else
-                              part.encoder.discrete(window))
+        requests = self._step_requests(actions)
+        if self.step_transport == "unary":
+            self._futures = [part.unary_step.future(request, timeout=self._step_timeout,
+                                                    metadata=self._metadata)
+                             for part, request in zip(self._parts, requests)]
+        else:
+            for part, request in zip(self._parts, requests):
+                part.session.send(request)
         self._step_pending = True
 
     def step_wait(self):
@@ -284,7 +304,53 @@ class RemoteVectorEnv(_VectorEnvBase):
         if not self._step_pending:
             raise errors.FailedPreconditionError("step_wait without a pending step_async")
         self._step_pending = False
-        replies = self._receive_all("step")
+        if self.step_transport == "unary":
+            futures, self._futures = self._futures, None
+            return self._step_result(self._unary_replies(futures))
+        return self._step_result(self._receive_all("step"))
+
+    def step(self, actions):
+        """One action per env (ints for Discrete(4), [main, lateral] pairs for the continuous
+        lander). Returns (observations, rewards, terminations, truncations, infos)."""
+        if self.step_transport != "unary":
+            self.step_async(actions)
+            return self.step_wait()
+        requests = self._step_requests(actions)
+        # The other parts as futures, the first one blocking on this thread.
+        calls = [part.unary_step.future(request, timeout=self._step_timeout,
+                                        metadata=self._metadata)
+                 for part, request in zip(self._parts[1:], requests[1:])]
+        first = self._parts[0].unary_step
+        calls.insert(0, lambda: first(requests[0], timeout=self._step_timeout,
+                                      metadata=self._metadata))
+        return self._step_result(self._unary_replies(calls))
+
+    def _step_requests(self, actions):
+        self._check_idle()
+        actions = self._action_array(actions)
+        if len(self._parts) > 1:
+            self._check_actions(actions)
+        width = 2 if self.continuous else 1
+        requests = []
+        for part in self._parts:
+            window = actions[part.offset * width:(part.offset + part.num_envs) * width]
+            requests.append(part.encoder.continuous(window) if self.continuous else
+                            part.encoder.discrete(window))
+        return requests
+
+    def _unary_replies(self, calls):
+        """Replies of unary steps (futures, or callables for blocking calls), in part order;
+        waits for all, then raises the first error."""
+        replies, failure = [], None
+        for part, call in zip(self._parts, calls):
+            try:
+                data = call() if callable(call) and not hasattr(call, "result") else call.result()
+                replies.append(_wire.decode_step_response(data, part.num_envs))
+            except grpc.RpcError as error:
+                failure = failure or errors.from_rpc_error(error)
+        return self._raise_or(replies, failure)
+
+    def _step_result(self, replies):
         if len(replies) == 1:
             r = replies[0]
             obs, rewards, terminated, truncated = (r.observations, r.rewards, r.terminated,
@@ -300,12 +366,6 @@ class RemoteVectorEnv(_VectorEnvBase):
         elif self.metadata["autoreset_mode"] is spaces.AutoresetMode.DISABLED:
             self._finished |= terminated | truncated
         return obs, rewards, terminated, truncated, infos
-
-    def step(self, actions):
-        """One action per env (ints for Discrete(4), [main, lateral] pairs for the continuous
-        lander). Returns (observations, rewards, terminations, truncations, infos)."""
-        self.step_async(actions)
-        return self.step_wait()
 
     def _action_array(self, actions):
         actions = np.asarray(actions)
@@ -417,10 +477,14 @@ class RemoteVectorEnv(_VectorEnvBase):
                     f"expected a {kind} reply from the server, got {got!r}")
             else:
                 replies.append(value)
+        return self._raise_or(replies, failure)
+
+    def _raise_or(self, replies, failure):
         if failure is not None:
             if len(self._parts) > 1 and replies:
-                failure = type(failure)(failure.details + " (with several streams, the other "
-                                        "parts of the vector did complete this request)")
+                failure = errors.error_for(
+                    failure.code, failure.details + " (with several streams, the other parts "
+                    "of the vector did complete this request)")
             raise failure
         return replies
 
@@ -433,6 +497,10 @@ class RemoteVectorEnv(_VectorEnvBase):
         parts, self._parts = self._parts, []
         for part in parts:
             part.close()
+        if self._futures:
+            for future in self._futures:
+                future.cancel()
+        self._futures = None
         self._step_pending = False
         self.closed = True
 
@@ -455,7 +523,7 @@ class RemoteVectorEnv(_VectorEnvBase):
     def __repr__(self):
         return (f"RemoteVectorEnv(num_envs={self.num_envs}, address={self.connection.address!r}, "
                 f"continuous={self.continuous}, autoreset_mode={self.autoreset_mode.name}, "
-                f"streams={len(self._parts)})")
+                f"streams={len(self._parts)}, step_transport={self.step_transport!r})")
 
     def to_sb3(self):
         """This vector as a Stable-Baselines3 VecEnv (needs autoreset_mode=SAME_STEP)."""

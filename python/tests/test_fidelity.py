@@ -48,7 +48,7 @@ def local_trajectory(num_envs, seed, mode, continuous, actions):
 
 class BitIdentityTest(unittest.TestCase):
 
-    def compare(self, mode, continuous, steps=300, num_envs=6, seed=77):
+    def compare(self, mode, continuous, steps=300, num_envs=6, seed=77, transport="unary"):
         rng = np.random.default_rng(seed)
         if continuous:
             actions = rng.uniform(-1, 1, (steps, num_envs, 2)).astype(np.float32)
@@ -59,7 +59,8 @@ class BitIdentityTest(unittest.TestCase):
         mode_name = {"next": "NEXT_STEP", "same": "SAME_STEP"}[mode]
         finals = 0
         with lc.RemoteVectorEnv(num_envs, SERVER.address, continuous=continuous,
-                                autoreset_mode=mode_name, streams=2) as envs:
+                                autoreset_mode=mode_name, streams=2,
+                                step_transport=transport) as envs:
             obs, _ = envs.reset(seed=seed)
             np.testing.assert_array_equal(obs, local[0][0])
             for t in range(steps):
@@ -85,6 +86,9 @@ class BitIdentityTest(unittest.TestCase):
 
     def test_discrete_same_step(self):
         self.compare("same", False)
+
+    def test_discrete_same_step_on_the_stream(self):
+        self.compare("same", False, transport="session")
 
     def test_continuous_same_step(self):
         self.compare("same", True)

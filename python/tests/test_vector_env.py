@@ -161,6 +161,30 @@ class ResetStepTest(unittest.TestCase):
             np.testing.assert_array_equal(one.reset(seed=1, options={"reset_mask": mask})[0],
                                           three.reset(seed=1, options={"reset_mask": mask})[0])
 
+    def test_session_transport_equals_unary(self):
+        rng = np.random.default_rng(1)
+        with make(5, autoreset_mode="SAME_STEP", max_episode_steps=20) as unary, \
+                make(5, autoreset_mode="SAME_STEP", max_episode_steps=20,
+                     step_transport="session", streams=2) as session:
+            self.assertEqual(session.step_transport, "session")
+            np.testing.assert_array_equal(unary.reset(seed=8)[0], session.reset(seed=8)[0])
+            for t in range(45):
+                actions = rng.integers(0, 4, 5)
+                if t % 2:
+                    session.step_async(actions)
+                    got = session.step_wait()
+                else:
+                    got = session.step(actions)
+                want = unary.step(actions)
+                for x, y in zip(got[:4], want[:4]):
+                    np.testing.assert_array_equal(x, y)
+                self.assertEqual(got[4].keys(), want[4].keys())
+            with self.assertRaises(lc.InvalidArgumentError):
+                session.step([0, 1])
+            session.step([0] * 5)
+        with self.assertRaises(ValueError):
+            make(1, step_transport="carrier pigeon")
+
     def test_vector_of_256(self):
         with make(256, streams=2) as envs:
             obs, _ = envs.reset(seed=1000)
