@@ -11,6 +11,7 @@ import numpy as np
 
 try:  # pragma: no cover - Gymnasium is not a Debian package; the tests run without it
     import gymnasium
+    import gymnasium.vector
     from gymnasium import spaces as _gym_spaces
     HAVE_GYMNASIUM = True
 except ImportError:
@@ -113,7 +114,9 @@ if HAVE_GYMNASIUM:  # pragma: no cover
 
 
 def batch_space(space, n):
-    """Gymnasium's batch_space for the two single spaces the lander has."""
+    """Gymnasium's batch_space (its own when importable) for the lander's two spaces."""
+    if HAVE_GYMNASIUM:  # pragma: no cover
+        return gymnasium.vector.utils.batch_space(space, n)
     if isinstance(space, Discrete):
         return MultiDiscrete(np.full((n,), space.n, dtype=space.dtype), dtype=space.dtype)
     return Box(np.tile(space.low, (n,) + (1,) * len(space.shape)),
