@@ -5,7 +5,8 @@
 set -euo pipefail
 
 # Build and test set. Runtime-only extras (docker, prometheus for promtool, python for the
-# Python client package and its tests) are part of the test set because the test command needs them.
+# Python client package and its tests) are part of the test set because the test command
+# needs them.
 BUILD_PKGS=(
   cmake g++ make pkg-config ninja-build
   libgrpc++-dev libgrpc-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
