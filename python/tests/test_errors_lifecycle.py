@@ -247,6 +247,11 @@ class ConnectionOptionsTest(unittest.TestCase):
         with self.assertRaises(ValueError):
             lc.RemoteVectorEnv(1, SERVER.address, tls_cert="/nonexistent.pem")
 
+    def test_dns_round_robin_address(self):
+        with lc.RemoteVectorEnv(2, f"dns:///{SERVER.address}", round_robin=True) as envs:
+            self.assertEqual(envs.reset(seed=0)[0].shape, (2, 8))
+            envs.step([0, 1])
+
     def test_unix_socket(self):
         path = f"/tmp/lander-python-test-{os.getpid()}.sock"
         server = ServerProcess("--listen", f"unix://{path}")
