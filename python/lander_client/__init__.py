@@ -30,10 +30,17 @@ def _continuous(env_id, kwargs):
     return kwargs.pop("continuous", ENV_IDS[env_id])
 
 
-def make_vec(env_id="LunarLander-v3", num_envs=1, address=DEFAULT_ADDRESS, **kwargs):
-    """gymnasium.make_vec's shape: a RemoteVectorEnv of `num_envs` envs of `env_id`."""
+def make_vec(env_id="LunarLander-v3", num_envs=1, vectorization_mode=None, vector_kwargs=None,
+             wrappers=None, *, address=DEFAULT_ADDRESS, **kwargs):
+    """gymnasium.make_vec's signature: a RemoteVectorEnv of `num_envs` envs of `env_id`.
+    vectorization_mode is accepted and ignored (the envs run in the server); vector_kwargs
+    (e.g. {"autoreset_mode": ...}) are passed on; per-env wrappers cannot run remotely."""
+    if wrappers:
+        raise ValueError("per-env wrappers cannot run inside lander-server: wrap the vector "
+                         "env instead (Gymnasium's vector wrappers)")
     continuous = _continuous(env_id, kwargs)
-    return RemoteVectorEnv(num_envs, address, continuous=continuous, **kwargs)
+    return RemoteVectorEnv(num_envs, address, continuous=continuous, **dict(vector_kwargs or {}),
+                           **kwargs)
 
 
 def make(env_id="LunarLander-v3", address=DEFAULT_ADDRESS, **kwargs):

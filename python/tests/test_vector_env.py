@@ -81,6 +81,14 @@ class SpacesTest(unittest.TestCase):
             self.assertTrue(envs.continuous)
         with self.assertRaises(ValueError):
             lc.make_vec("CartPole-v1", num_envs=2, address=SERVER.address)
+        # gymnasium.make_vec's own arguments, as a user swapping it in passes them.
+        with lc.make_vec("LunarLander-v3", num_envs=2, vectorization_mode="sync",
+                         vector_kwargs={"autoreset_mode": lc.AutoresetMode.SAME_STEP},
+                         address=SERVER.address, enable_wind=True) as envs:
+            self.assertIs(envs.autoreset_mode, lc.AutoresetMode.SAME_STEP)
+            envs.reset(seed=0)
+        with self.assertRaises(ValueError):
+            lc.make_vec("LunarLander-v3", 2, wrappers=[object], address=SERVER.address)
 
 
 class ResetStepTest(unittest.TestCase):
