@@ -16,6 +16,8 @@ target_link_libraries(lander_client PUBLIC lander_sim lander_proto lander_health
 add_executable(lander-client
   tools/lander_client_main.cc
   tools/bench.cc
+  tools/bench_support.cc
+  tools/fairness.cc
   tools/play.cc
 )
 target_link_libraries(lander-client PRIVATE lander_client lander_render CLI11::CLI11

@@ -37,7 +37,9 @@ struct Flags {
   std::string listen = "0.0.0.0:50051";
   std::string metrics = "0.0.0.0:9464";
   int workers = 0;
+  int worker_nice = 0;
   ServerLimits limits;
+  lander::server::Scheduling scheduling;
   double grace_period_seconds = 5.0;
   std::string log_level = "info";
 };
@@ -67,8 +69,9 @@ int Serve(const Flags& flags) {
   // Declaration order is teardown order reversed: the server goes first, then the pool (its
   // tasks call into the registry), then the registry.
   lander::server::EnvRegistry registry(flags.limits, &metrics);
-  lander::WorkerPool pool(flags.workers);
-  lander::server::RequestRunner runner(flags.limits, &registry, &pool, &metrics);
+  lander::WorkerPool pool(flags.workers, flags.worker_nice);
+  lander::server::RequestRunner runner(flags.limits, &registry, &pool, &metrics,
+                                       flags.scheduling);
   lander::server::LanderServiceImpl service(&runner, &metrics);
 
   grpc::EnableDefaultHealthCheckService(true);
@@ -145,6 +148,11 @@ int main(int argc, char** argv) {
   app.add_option("--workers", flags.workers, "Physics worker threads (0: one per core)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  app.add_option("--worker-nice", flags.worker_nice,
+                 "Lower the physics threads' priority by this nice increment, so the threads "
+                 "that receive requests preempt them (0: same priority)")
+      ->check(CLI::Range(0, 19))
+      ->capture_default_str();
   app.add_option("--max-envs", flags.limits.max_envs_total, "Most envs on the server in total")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -155,6 +163,16 @@ int main(int argc, char** argv) {
   app.add_option("--max-batch", flags.limits.max_envs_per_vector,
                  "Most envs in one vector (num_envs of one Make)")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-envs-per-task", flags.scheduling.max_envs_per_task,
+                 "Batches are split into worker tasks of at most this many envs, which other "
+                 "clients' tasks interleave with (0: one task per worker)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--inline-max-envs", flags.scheduling.inline_max_envs,
+                 "Reset/Step of at most this many envs run on the gRPC thread that received "
+                 "them instead of a worker (0: never)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--lease-timeout", flags.limits.lease_timeout_seconds,
                  "Seconds of idleness after which a vector made by unary Make is reclaimed "

@@ -2,8 +2,10 @@
 
 #include "server/request_runner.h"
 
+#include <functional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include "server/proto_convert.h"
@@ -12,9 +14,22 @@
 
 namespace lander::server {
 
+namespace {
+
+// The pool queue of a client. Two ids that hash alike share a queue, and so a turn.
+WorkerPool::QueueKey QueueKeyOf(std::string_view client_id) {
+  return std::hash<std::string_view>{}(client_id);
+}
+
+}  // namespace
+
 RequestRunner::RequestRunner(const ServerLimits& limits, EnvRegistry* registry, WorkerPool* pool,
-                             ServerMetrics* metrics)
-    : limits_(limits), registry_(registry), pool_(pool), metrics_(metrics) {
+                             ServerMetrics* metrics, const Scheduling& scheduling)
+    : limits_(limits),
+      scheduling_(scheduling),
+      registry_(registry),
+      pool_(pool),
+      metrics_(metrics) {
   registry_->SetDisposer([pool](std::shared_ptr<Vector> vector) {
     pool->Submit([vector = std::move(vector)]() mutable { vector.reset(); });
   });
@@ -56,8 +71,8 @@ void RequestRunner::Reset(const Caller& caller, const v1::ResetRequest& request,
   vector->completion = completion;
   vector->response = response;
   vector->self = std::move(held);
-  pool_->ParallelFor(
-      vector->batch->num_envs(), kMinEnvsPerChunk,
+  RunBatch(
+      caller, vector,
       [vector](int begin, int end) { vector->batch->ResetRange(begin, end, &vector->result); },
       [this, vector] { FinishReset(vector); });
 }
@@ -112,8 +127,8 @@ void RequestRunner::Step(const Caller& caller, const v1::StepRequest& request,
   vector->completion = completion;
   vector->response = response;
   vector->self = std::move(held);
-  pool_->ParallelFor(
-      vector->batch->num_envs(), kMinEnvsPerChunk,
+  RunBatch(
+      caller, vector,
       [vector](int begin, int end) {
         vector->batch->StepRange(begin, end, &vector->result, &vector->ends);
       },
@@ -161,10 +176,22 @@ void RequestRunner::Render(const Caller& caller, const v1::RenderRequest& reques
   vector->self = std::move(held);
   const int env_index = request.env_index();
   const v1::ImageFormat format = request.format();
-  pool_->Submit([this, vector, env_index, format] {
+  pool_->Submit(QueueKeyOf(caller.client_id), [this, vector, env_index, format] {
     EndRequest(vector, RenderFrame(vector->batch.get(), env_index, format,
                                    static_cast<v1::RenderResponse*>(vector->response)));
   });
+}
+
+template <typename Body, typename Finish>
+void RequestRunner::RunBatch(const Caller& caller, Vector* vector, Body body, Finish finish) {
+  const int n = vector->batch->num_envs();
+  if (n <= scheduling_.inline_max_envs) {
+    body(0, n);
+    finish();
+    return;
+  }
+  pool_->ParallelFor(QueueKeyOf(caller.client_id), n, kMinEnvsPerChunk,
+                     scheduling_.max_envs_per_task, std::move(body), std::move(finish));
 }
 
 void RequestRunner::EndRequest(Vector* vector, const Status& status) {

@@ -5,9 +5,12 @@
 // ownership and metrics are the same on both transports.
 //
 // Make, Close and GetSpec are cheap and answer inline. Reset, Step and Render run on the
-// worker pool: the caller's thread only validates (so a bad request changes nothing) and
-// enqueues; the worker that finishes last fills the response and calls
-// Completion::OnComplete. The request and response objects must stay valid until then.
+// worker pool, in the queue of the caller's client id (the pool serves clients round robin,
+// a batch split into tasks of at most Scheduling::max_envs_per_task envs): the caller's
+// thread only validates (so a bad request changes nothing) and enqueues; the worker that
+// finishes last fills the response and calls Completion::OnComplete. The request and response
+// objects must stay valid until then. Reset and Step of at most Scheduling::inline_max_envs
+// envs run on the caller's thread instead, and complete before the method returns.
 //
 // Thread-safety: all methods may be called from any thread.
 
@@ -37,7 +40,7 @@ class RequestRunner {
  public:
   // All pointers must outlive the runner. `metrics` may be null.
   RequestRunner(const ServerLimits& limits, EnvRegistry* registry, WorkerPool* pool,
-                ServerMetrics* metrics);
+                ServerMetrics* metrics, const Scheduling& scheduling = {});
 
   void GetSpec(v1::Spec* spec) const;
   Status Make(const Caller& caller, const v1::MakeRequest& request, v1::MakeResponse* response);
@@ -62,8 +65,13 @@ class RequestRunner {
   void FinishReset(Vector* vector);
   void FinishStep(Vector* vector);
   void EndRequest(Vector* vector, const Status& status);
+  // Runs body over the held vector's envs, then finish: inline for a small batch, otherwise
+  // on the pool in the caller's queue.
+  template <typename Body, typename Finish>
+  void RunBatch(const Caller& caller, Vector* vector, Body body, Finish finish);
 
   const ServerLimits limits_;
+  const Scheduling scheduling_;
   EnvRegistry* const registry_;
   WorkerPool* const pool_;
   ServerMetrics* const metrics_;

@@ -20,6 +20,19 @@ struct ServerLimits {
   double lease_timeout_seconds = 300.0;
 };
 
+// How Reset and Step share the worker pool between clients (docs/fair-sharing.md). Not
+// limits: GetSpec does not report them.
+struct Scheduling {
+  // A batch is split into pool tasks of at most this many envs, which other clients' tasks
+  // interleave with (the pool serves clients round robin, one task per turn). <= 0: one task
+  // per worker, however large the batch.
+  int max_envs_per_task = 32;
+  // Batches of at most this many envs run on the gRPC thread that received the request,
+  // without the hand-off to a worker (which costs more than a few envs' physics). 0: every
+  // batch goes to the pool.
+  int inline_max_envs = 4;
+};
+
 }  // namespace lander::server
 
 #endif  // LANDER_SERVER_SERVER_CONFIG_H_

@@ -18,81 +18,24 @@
 #include "client/lander_client.h"
 #include "client/remote_vector_env.h"
 #include "client/session.h"
+#include "client/tools/bench_support.h"
 #include "server/sim/local_vector_env.h"
 #include "server/sim/worker_pool.h"
 
 namespace lander {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
+using bench::ActionSource;
+using bench::Clock;
+using bench::Percentiles;
+using bench::SecondsSince;
+using bench::StepOnce;
+using bench::Summarize;
 
 std::string Fmt(const char* format, double value) {
   char buffer[64];
   std::snprintf(buffer, sizeof(buffer), format, value);
   return buffer;
-}
-
-// A cheap deterministic action stream (xorshift64*), so remote and in-process runs step the
-// same kind of episodes and action generation costs next to nothing.
-class ActionSource {
- public:
-  ActionSource(uint64_t seed, int num_envs, bool continuous)
-      : state_(seed * 0x9E3779B97F4A7C15ull + 1),
-        continuous_(continuous),
-        discrete_(continuous ? 0 : num_envs),
-        floats_(continuous ? num_envs * kContinuousActionSize : 0) {}
-
-  void Next() {
-    for (int32_t& a : discrete_) a = static_cast<int32_t>(Draw() >> 62);
-    for (float& a : floats_) a = static_cast<float>(Draw() >> 40) / 8388608.0f - 1.0f;
-  }
-  bool continuous() const { return continuous_; }
-  std::span<const int32_t> discrete() const { return discrete_; }
-  std::span<const float> floats() const { return floats_; }
-
- private:
-  uint64_t Draw() {
-    state_ ^= state_ >> 12;
-    state_ ^= state_ << 25;
-    state_ ^= state_ >> 27;
-    return state_ * 0x2545F4914F6CDD1Dull;
-  }
-
-  uint64_t state_;
-  bool continuous_;
-  std::vector<int32_t> discrete_;
-  std::vector<float> floats_;
-};
-
-Status StepOnce(VectorEnv* env, ActionSource* actions, VectorStep* out) {
-  actions->Next();
-  return actions->continuous() ? env->StepContinuous(actions->floats(), out)
-                               : env->StepDiscrete(actions->discrete(), out);
-}
-
-struct Percentiles {
-  size_t n = 0;
-  double p50 = 0, p90 = 0, p99 = 0, mean = 0;
-};
-
-Percentiles Summarize(std::vector<double> micros) {
-  Percentiles p;
-  p.n = micros.size();
-  if (micros.empty()) return p;
-  std::sort(micros.begin(), micros.end());
-  auto rank = [&](double q) {
-    const size_t i = static_cast<size_t>(std::ceil(q * static_cast<double>(p.n)));
-    return micros[std::clamp<size_t>(i, 1, p.n) - 1];
-  };
-  p.p50 = rank(0.50);
-  p.p90 = rank(0.90);
-  p.p99 = rank(0.99);
-  for (double m : micros) p.mean += m / static_cast<double>(p.n);
-  return p;
 }
 
 // Times `step` call by call: warm-up first, then for `seconds`.

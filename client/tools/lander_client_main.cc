@@ -1,7 +1,7 @@
 // Copyright 2026 The Lunar Lander Service Authors.
 //
 // lander-client: smoke tests, play and benchmarks against a lander-server.
-//   lander-client [--server HOST:PORT] spec | health | play ... | bench ...
+//   lander-client [--server HOST:PORT] spec | health | play ... | bench ... | fairness ...
 
 #include <google/protobuf/util/json_util.h>
 
@@ -15,6 +15,7 @@
 #include "client/channel.h"
 #include "client/lander_client.h"
 #include "client/tools/bench.h"
+#include "client/tools/fairness.h"
 #include "client/tools/play.h"
 
 namespace {
@@ -106,6 +107,37 @@ int main(int argc, char** argv) {
   bench_cmd->add_flag("--continuous", bench.continuous, "Step continuous envs");
   bench_cmd->add_option("--json", bench.json_path, "Also write the figures to this file");
 
+  CLI::App* fairness_cmd = app.add_subcommand(
+      "fairness",
+      "A 1-env client's step latency alone and beside a neighbour stepping 1,024-env vectors "
+      "(the server needs --max-envs-per-client 4096 --max-envs 8192)");
+  lander::FairnessOptions fairness;
+  fairness_cmd->add_option("--seconds", fairness.seconds, "Measured time of each figure")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  fairness_cmd->add_option("--rounds", fairness.rounds, "Alone and beside take turns this often")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  fairness_cmd
+      ->add_option("--warmup-seconds", fairness.warmup_seconds,
+                   "Unmeasured time after the neighbour starts, each turn")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  fairness_cmd->add_option("--victim-envs", fairness.victim_envs, "Envs the victim steps")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  fairness_cmd
+      ->add_option("--neighbour-sessions", fairness.neighbour_sessions,
+                   "Sessions the neighbour steps on, each on its own connection")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  fairness_cmd
+      ->add_option("--neighbour-envs", fairness.neighbour_envs, "Envs per neighbour vector")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  fairness_cmd->add_flag("--continuous", fairness.continuous, "Step continuous envs");
+  fairness_cmd->add_option("--json", fairness.json_path, "Also write the figures to this file");
+
   CLI11_PARSE(app, argc, argv);
   if (channel_config.client_id.empty()) channel_config.client_id = lander::DefaultClientId();
   const auto channel = lander::CreateLanderChannel(channel_config);
@@ -140,6 +172,13 @@ int main(int argc, char** argv) {
     play.seed = play_seed;
     if (lander::Status s = lander::RunPlay(channel, play, std::cout); !s.ok()) {
       return Fail("play", s);
+    }
+    return 0;
+  }
+  if (fairness_cmd->parsed()) {
+    fairness.channel = channel_config;
+    if (lander::Status s = lander::RunFairness(fairness, std::cout); !s.ok()) {
+      return Fail("fairness", s);
     }
     return 0;
   }

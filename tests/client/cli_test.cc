@@ -147,6 +147,36 @@ TEST_F(CliTest, BenchPrintsEveryCellAndWritesJson) {
   }
 }
 
+TEST_F(CliTest, FairnessPrintsVictimAloneAndBesideTheNeighbourAndWritesJson) {
+  const std::string json_path = ::testing::TempDir() + "/client_fairness.json";
+  const RunResult run = RunClient(Server() +
+                                  " --client-id fairness-test fairness --seconds 0.2 --rounds 2"
+                                  " --warmup-seconds 0.05 --neighbour-sessions 2"
+                                  " --neighbour-envs 64 --json " +
+                                  json_path);
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("victim step, beside the neighbour"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("session GetSpec (RPC floor), alone"), std::string::npos) << run.out;
+  std::ifstream file(json_path);
+  ASSERT_TRUE(file.good());
+  const nlohmann::json json = nlohmann::json::parse(file);
+  for (const char* figure :
+       {"victim_step_alone", "victim_step_beside", "floor_alone", "floor_beside"}) {
+    EXPECT_GT(json[figure]["calls"].get<int>(), 0) << figure;
+    EXPECT_GT(json[figure]["p99_us"].get<double>(), 0.0) << figure;
+  }
+  EXPECT_GT(json["neighbour_env_steps_per_s"].get<double>(), 0.0);
+  EXPECT_EQ(json["neighbour_envs"].get<int>(), 64);
+}
+
+TEST_F(CliTest, FairnessSaysWhichFlagsTheNeighboursEnvsNeed) {
+  // The default per-client quota (1,024 envs) cannot hold 4 x 1,024 envs of one client.
+  const RunResult run = RunClient(Server() + " fairness --seconds 0.1");
+  EXPECT_NE(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("RESOURCE_EXHAUSTED"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("--max-envs-per-client"), std::string::npos) << run.out;
+}
+
 TEST(CliStandaloneTest, HealthExitsNonZeroWithoutAServer) {
   // A port that was just served and is now closed: nothing listens there.
   std::string address;
