@@ -70,8 +70,7 @@ int Serve(const Flags& flags) {
   // tasks call into the registry), then the registry.
   lander::server::EnvRegistry registry(flags.limits, &metrics);
   lander::WorkerPool pool(flags.workers, flags.worker_nice);
-  lander::server::RequestRunner runner(flags.limits, &registry, &pool, &metrics,
-                                       flags.scheduling);
+  lander::server::RequestRunner runner(flags.limits, &registry, &pool, &metrics, flags.scheduling);
   lander::server::LanderServiceImpl service(&runner, &metrics);
 
   grpc::EnableDefaultHealthCheckService(true);

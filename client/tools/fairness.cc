@@ -67,8 +67,8 @@ class Neighbour {
     envs_.resize(n);
     for (int i = 0; i < n; ++i) {
       LANDER_RETURN_IF_ERROR(MakeEnv(ChannelFor(options_, "-neighbour", 100 + i),
-                                     FairnessSpec(options_, options_.neighbour_envs),
-                                     7000 + i, &envs_[i]));
+                                     FairnessSpec(options_, options_.neighbour_envs), 7000 + i,
+                                     &envs_[i]));
     }
     for (int i = 0; i < n; ++i) threads_.emplace_back([this, i] { Loop(i); });
     return Status::Ok();
@@ -150,7 +150,8 @@ struct Victim {
     return Status::Ok();
   }
   Status TimeSteps(double seconds, std::vector<double>* micros) {
-    return Time(seconds, [this] { return StepOnce(env.get(), &actions, &step); }, micros);
+    return Time(
+        seconds, [this] { return StepOnce(env.get(), &actions, &step); }, micros);
   }
   Status TimeFloor(double seconds, std::vector<double>* micros) {
     v1::SessionRequest request;
@@ -208,8 +209,8 @@ void Print(const FairnessOptions& options, const Figures& f, std::ostream& out) 
   out << "    round trip in microseconds               calls      p50      p90      p99     mean\n";
   auto line = [&](const char* name, const Percentiles& p) {
     char text[160];
-    std::snprintf(text, sizeof(text), "    %-38s %7zu %8.1f %8.1f %8.1f %8.1f\n", name, p.n,
-                  p.p50, p.p90, p.p99, p.mean);
+    std::snprintf(text, sizeof(text), "    %-38s %7zu %8.1f %8.1f %8.1f %8.1f\n", name, p.n, p.p50,
+                  p.p90, p.p99, p.mean);
     out << text;
   };
   line("victim step, alone", f.step_alone);
@@ -234,18 +235,17 @@ Status WriteJson(const FairnessOptions& options, const Figures& f) {
                           {"p99_us", p.p99},
                           {"mean_us", p.mean}};
   };
-  nlohmann::json json = {
-      {"server", options.channel.target},
-      {"cores", std::thread::hardware_concurrency()},
-      {"victim_envs", options.victim_envs},
-      {"neighbour_sessions", options.neighbour_sessions},
-      {"neighbour_envs", options.neighbour_envs},
-      {"victim_step_alone", latency(f.step_alone)},
-      {"victim_step_beside", latency(f.step_beside)},
-      {"floor_alone", latency(f.floor_alone)},
-      {"floor_beside", latency(f.floor_beside)},
-      {"p99_ratio", f.step_beside.p99 / f.step_alone.p99},
-      {"neighbour_env_steps_per_s", f.neighbour_env_steps_per_s}};
+  nlohmann::json json = {{"server", options.channel.target},
+                         {"cores", std::thread::hardware_concurrency()},
+                         {"victim_envs", options.victim_envs},
+                         {"neighbour_sessions", options.neighbour_sessions},
+                         {"neighbour_envs", options.neighbour_envs},
+                         {"victim_step_alone", latency(f.step_alone)},
+                         {"victim_step_beside", latency(f.step_beside)},
+                         {"floor_alone", latency(f.floor_alone)},
+                         {"floor_beside", latency(f.floor_beside)},
+                         {"p99_ratio", f.step_beside.p99 / f.step_alone.p99},
+                         {"neighbour_env_steps_per_s", f.neighbour_env_steps_per_s}};
   std::ofstream file(options.json_path);
   file << json.dump(2) << "\n";
   if (!file) return Status::Internal("cannot write " + options.json_path);
@@ -267,9 +267,9 @@ Status RunFairness(const FairnessOptions& options, std::ostream& out) {
   out << "lander-client fairness: server " << options.channel.target << ", "
       << std::thread::hardware_concurrency() << " cores; victim '" << victim_config.client_id
       << "' steps " << options.victim_envs << " env(s) back to back, neighbour '"
-      << options.channel.client_id << "-neighbour' steps " << options.neighbour_envs
-      << " envs on " << options.neighbour_sessions << " sessions; " << options.seconds
-      << " s per figure in " << options.rounds << " turns\n\n";
+      << options.channel.client_id << "-neighbour' steps " << options.neighbour_envs << " envs on "
+      << options.neighbour_sessions << " sessions; " << options.seconds << " s per figure in "
+      << options.rounds << " turns\n\n";
 
   Samples samples;
   {

@@ -131,8 +131,7 @@ int main(int argc, char** argv) {
                    "Sessions the neighbour steps on, each on its own connection")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  fairness_cmd
-      ->add_option("--neighbour-envs", fairness.neighbour_envs, "Envs per neighbour vector")
+  fairness_cmd->add_option("--neighbour-envs", fairness.neighbour_envs, "Envs per neighbour vector")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   fairness_cmd->add_flag("--continuous", fairness.continuous, "Step continuous envs");

@@ -7,8 +7,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <atomic>
+#include <cerrno>
 #include <latch>
 #include <memory>
 
@@ -33,7 +33,8 @@ WorkerPool::WorkerPool(int num_threads, int nice_increment) {
   if (num_threads <= 0) num_threads = static_cast<int>(std::thread::hardware_concurrency());
   num_threads = std::max(num_threads, 1);
   threads_.reserve(num_threads);
-  for (int i = 0; i < num_threads; ++i) threads_.emplace_back([this, nice_increment] { WorkerLoop(nice_increment); });
+  for (int i = 0; i < num_threads; ++i)
+    threads_.emplace_back([this, nice_increment] { WorkerLoop(nice_increment); });
 }
 
 WorkerPool::~WorkerPool() {

@@ -3,7 +3,6 @@
 #include "server/sim/worker_pool.h"
 
 #include <gtest/gtest.h>
-
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -58,21 +57,23 @@ TEST(WorkerPoolTest, DestructorRunsQueuedTasks) {
 }
 
 // Holds a pool's only worker inside a task until Open, so that what is submitted meanwhile
-// queues up and the order the pool picks is deterministic.
+// queues up and the order the pool picks is deterministic. Declare it before the pool: the
+// worker uses it until the pool's destructor has joined the worker.
 class Gate {
  public:
-  explicit Gate(WorkerPool* pool) {
-    std::promise<void> started;
-    pool->Submit([this, &started] {
-      started.set_value();
-      opened_.get_future().wait();
+  void Hold(WorkerPool* pool) {
+    pool->Submit([this] {
+      started_.set_value();
+      opened_.wait();
     });
-    started.get_future().wait();
+    started_.get_future().wait();
   }
-  void Open() { opened_.set_value(); }
+  void Open() { open_.set_value(); }
 
  private:
-  std::promise<void> opened_;
+  std::promise<void> started_;
+  std::promise<void> open_;
+  std::shared_future<void> opened_ = open_.get_future().share();
 };
 
 // What ran, in order; appended to from the pool's worker.
@@ -98,8 +99,9 @@ class Trace {
 TEST(WorkerPoolFairnessTest, LoneTaskRunsAfterAtMostOneTaskOfABusyQueue) {
   Trace trace;
   {
+    Gate gate;
     WorkerPool pool(1);
-    Gate gate(&pool);
+    gate.Hold(&pool);
     for (int i = 0; i < 10; ++i) pool.Submit(/*key=*/1, trace.Record("greedy"));
     pool.Submit(/*key=*/2, trace.Record("lone"));
     gate.Open();
@@ -114,8 +116,9 @@ TEST(WorkerPoolFairnessTest, LoneTaskRunsAfterAtMostOneTaskOfABusyQueue) {
 TEST(WorkerPoolFairnessTest, QueuesTakeTurnsAndEachKeepsItsOrder) {
   Trace trace;
   {
+    Gate gate;
     WorkerPool pool(1);
-    Gate gate(&pool);
+    gate.Hold(&pool);
     for (const char* key : {"a", "b", "c"}) {
       for (int i = 0; i < 3; ++i) {
         pool.Submit(static_cast<WorkerPool::QueueKey>(key[0]),
@@ -124,8 +127,8 @@ TEST(WorkerPoolFairnessTest, QueuesTakeTurnsAndEachKeepsItsOrder) {
     }
     gate.Open();
   }
-  EXPECT_EQ(trace.order(), (std::vector<std::string>{"a0", "b0", "c0", "a1", "b1", "c1", "a2",
-                                                     "b2", "c2"}));
+  EXPECT_EQ(trace.order(),
+            (std::vector<std::string>{"a0", "b0", "c0", "a1", "b1", "c1", "a2", "b2", "c2"}));
 }
 
 TEST(WorkerPoolFairnessTest, BoundedChunksOfALargeBatchInterleaveWithAnotherClientsTask) {
@@ -133,8 +136,9 @@ TEST(WorkerPoolFairnessTest, BoundedChunksOfALargeBatchInterleaveWithAnotherClie
   std::vector<int> chunk_sizes;  // appended only by the single worker
   int done_calls = 0;
   {
+    Gate gate;
     WorkerPool pool(1);
-    Gate gate(&pool);
+    gate.Hold(&pool);
     pool.ParallelFor(
         /*key=*/1, 1024, /*min_chunk=*/4, /*max_chunk=*/32,
         [&](int begin, int end) {
