@@ -16,6 +16,7 @@ add_library(lander_trainer
   metrics.cc
   policy.cc
   ppo.cc
+  ppo_flags.cc
   rollout.cc
   state_io.cc
   train.cc
@@ -23,7 +24,7 @@ add_library(lander_trainer
 target_include_directories(lander_trainer PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lander_trainer
   PUBLIC lander_nn lander_sim nlohmann_json::nlohmann_json prometheus-cpp::core
-         prometheus-cpp::pull
+         prometheus-cpp::pull CLI11::CLI11
   PRIVATE lander_client lander_render spdlog::spdlog ZLIB::ZLIB)
 
 add_executable(lander-train main.cc)

@@ -67,11 +67,11 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
       raw = Eigen::Map<const Matrix<float>>(step.observations.data(), kObservationSize, 1);
       agent.PrepareObservations(raw, &obs);
       agent.Act(obs, nn::Mode::kEval, options.deterministic, /*with_value=*/false, &rng, &act);
-      LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.clipped, &step)
+      LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.env_actions, &step)
                                                 : env->StepDiscrete(act.discrete, &step));
       if (recorder != nullptr) {
         LANDER_RETURN_IF_ERROR(agent.continuous()
-                                   ? recorder->OnStepContinuous(act.clipped, step)
+                                   ? recorder->OnStepContinuous(act.env_actions, step)
                                    : recorder->OnStepDiscrete(act.discrete[0], step));
       }
       total += step.rewards[0];
@@ -120,7 +120,7 @@ Status Validate(ActorCritic& agent, uint64_t seed, VectorEnv* env, ValidationRes
     agent.PrepareObservations(
         Eigen::Map<const Matrix<float>>(step.observations.data(), kObservationSize, n), &obs);
     agent.Act(obs, nn::Mode::kEval, /*deterministic=*/true, /*with_value=*/false, &rng, &act);
-    LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.clipped, &step)
+    LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.env_actions, &step)
                                               : env->StepDiscrete(act.discrete, &step));
     result->env_steps += n;
     for (int e = 0; e < n; ++e) {

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "trainer/evaluate.h"
+#include "trainer/ppo_flags.h"
 #include "trainer/train.h"
 
 namespace {
@@ -73,12 +74,6 @@ struct EnvSourceFlags {
 int Fail(const Status& status) {
   spdlog::error("{}", status.ToString());
   return 1;
-}
-
-std::string HiddenToString(const std::vector<int>& hidden) {
-  std::string s;
-  for (int h : hidden) s += (s.empty() ? "" : ",") + std::to_string(h);
-  return s;
 }
 
 int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::string& metrics_address,
@@ -210,14 +205,9 @@ int main(int argc, char** argv) {
   train_source.Add(train);
   std::string metrics_address = "0.0.0.0:9465";
   bool no_plot = false;
-  bool anneal = options.fast.anneal_learning_rate;
-  bool normalize_advantages = options.fast.normalize_advantages;
-  std::string hidden = HiddenToString(options.fast.hidden);
+  FastPpoFlags fast_flags;
   train->add_option("--preset", options.preset, "fast (modern PPO) or article (the article's PPO)")
       ->check(CLI::IsMember({kPresetFast, kPresetArticle}))
-      ->capture_default_str();
-  train->add_option("--envs", options.fast.num_envs, "envs stepped together (fast preset)")
-      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   train->add_option("--seed", options.seed, "seed of the networks, sampling and env i (seed + i)")
       ->capture_default_str();
@@ -276,47 +266,8 @@ int main(int argc, char** argv) {
                    "seconds to keep re-making envs after the server went away")
       ->capture_default_str();
   train->add_flag("--no-plot", no_plot, "skip the gnuplot PNG");
-  // Fast-preset hyperparameters.
-  PpoConfig& f = options.fast;
-  train->add_option("--lr", f.learning_rate, "learning rate (fast)")->capture_default_str();
-  train
-      ->add_flag("--anneal-lr,!--no-anneal-lr", anneal,
-                 "anneal the learning rate linearly to 0 over the budget (fast)")
-      ->capture_default_str();
-  train->add_option("--rollout-steps", f.rollout_steps, "steps per env per update (fast)")
-      ->capture_default_str();
-  train->add_option("--epochs", f.epochs, "passes over each rollout (fast)")->capture_default_str();
-  train->add_option("--minibatches", f.minibatches, "minibatches per epoch (fast)")
-      ->capture_default_str();
-  train->add_option("--gamma", f.gamma, "discount (fast)")->capture_default_str();
-  train->add_option("--gae-lambda", f.gae_lambda, "GAE lambda (fast)")->capture_default_str();
-  train->add_option("--clip", f.clip, "PPO clip range (fast)")->capture_default_str();
-  train->add_option("--ent-coef", f.entropy_coef, "entropy bonus (fast)")->capture_default_str();
-  train->add_option("--vf-coef", f.value_coef, "value loss weight (fast)")->capture_default_str();
-  train->add_option("--max-grad-norm", f.max_grad_norm, "global gradient-norm clip (fast)")
-      ->capture_default_str();
-  train->add_option("--adam-eps", f.adam_eps, "Adam epsilon (fast)")->capture_default_str();
-  train
-      ->add_flag("--adv-norm,!--no-adv-norm", normalize_advantages,
-                 "normalise advantages per minibatch (fast)")
-      ->capture_default_str();
-  train
-      ->add_flag("--reward-norm,!--no-reward-norm", f.normalize_rewards,
-                 "scale rewards by the running std of the discounted return (fast)")
-      ->capture_default_str();
-  train
-      ->add_flag("--obs-norm,!--no-obs-norm", f.normalize_observations,
-                 "normalise observations by their running mean and std (fast)")
-      ->capture_default_str();
-  train->add_option("--hidden", hidden, "hidden layer widths, comma-separated (fast)")
-      ->capture_default_str();
-  train->add_option("--activation", f.activation, "hidden activation, tanh or relu (fast)")
-      ->check(CLI::IsMember({"tanh", "relu"}))
-      ->capture_default_str();
-  train
-      ->add_option("--init-log-std", f.initial_log_std,
-                   "initial log-std of the Gaussian policy (fast, --continuous)")
-      ->capture_default_str();
+  // Fast-preset hyperparameters, --envs among them; defaults per variant (--continuous).
+  fast_flags.Add(train);
 
   // ---- eval ----
   CLI::App* eval = app.add_subcommand("eval", "run a checkpoint's policy for some episodes");
@@ -337,20 +288,13 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   if (train->parsed()) {
-    f.anneal_learning_rate = anneal;
-    f.normalize_advantages = normalize_advantages;
     options.plot = !no_plot;
-    f.hidden.clear();
-    std::stringstream widths(hidden);
-    for (std::string w; std::getline(widths, w, ',');) {
-      try {
-        f.hidden.push_back(std::stoi(w));
-      } catch (const std::exception&) {
-        spdlog::error("--hidden: '{}' is not a list of widths like 64,64", hidden);
-        return 2;
-      }
+    if (const Status s = fast_flags.Resolve(options.env.continuous, &options.fast); !s.ok()) {
+      spdlog::error("{}", s.message());
+      return 2;
     }
-    if (options.preset == kPresetArticle && train->count("--envs") > 0 && f.num_envs != 1) {
+    if (options.preset == kPresetArticle && train->count("--envs") > 0 &&
+        options.fast.num_envs != 1) {
       spdlog::error("the article preset runs one env; drop --envs");
       return 2;
     }

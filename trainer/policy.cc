@@ -146,14 +146,25 @@ void ActorCritic::Act(const Matrix<float>& observations, nn::Mode mode, bool det
         nn::GaussianSample(head, log_std_.value, j, rng, out->continuous.col(j).data());
       }
     }
-    nn::GaussianLogProb(head, log_std_.value, out->continuous, &out->log_prob);
-    out->clipped.resize(n * dims);
+    ContinuousLogProb(head, out->continuous, &out->log_prob);
+    out->env_actions.resize(n * dims);
+    const float* u = out->continuous.data();
     for (Eigen::Index i = 0; i < n * dims; ++i) {
-      out->clipped[i] = std::clamp(out->continuous.data()[i], -1.0f, 1.0f);
+      out->env_actions[i] =
+          spec_.squash == ActionSquash::kTanh ? std::tanh(u[i]) : std::clamp(u[i], -1.0f, 1.0f);
     }
   }
   if (with_value) {
     out->value = critic_.Forward(observations, mode, rng, &act_critic_tape_);
+  }
+}
+
+void ActorCritic::ContinuousLogProb(const Matrix<float>& mean, const Matrix<float>& samples,
+                                    Matrix<float>* log_prob) {
+  nn::GaussianLogProb(mean, log_std_.value, samples, log_prob);
+  if (spec_.squash == ActionSquash::kTanh) {
+    nn::TanhLogDetJacobian(samples, &log_det_);
+    *log_prob -= log_det_;
   }
 }
 

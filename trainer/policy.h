@@ -23,6 +23,16 @@ using nn::Matrix;
 
 enum class ActionKind { kDiscrete, kContinuous };
 
+// How a continuous policy's Gaussian sample u becomes the action sent to the env (whose
+// server clips finite actions to [-1, 1]).
+enum class ActionSquash {
+  // Send clamp(u, -1, 1); log-probabilities are those of u (Stable-Baselines3's way). The
+  // clamp is then part of the env, exactly what the server would do to u itself.
+  kClip,
+  // Send tanh(u); log-probabilities are those of tanh(u), with the tanh's log-determinant.
+  kTanh,
+};
+
 struct PolicySpec {
   ActionKind action_kind = ActionKind::kDiscrete;
   int observation_size = 8;
@@ -30,6 +40,7 @@ struct PolicySpec {
   std::vector<nn::LayerSpec> actor;   // observation_size -> action_size
   std::vector<nn::LayerSpec> critic;  // observation_size -> 1
   double initial_log_std = 0.0;       // continuous only
+  ActionSquash squash = ActionSquash::kClip;  // continuous only
   // Feed the networks (obs - running mean) / running std, clipped to +-10 (VecNormalize's
   // norm_obs); the statistics travel with the checkpoint.
   bool normalize_observations = false;
@@ -72,11 +83,11 @@ enum class InitScheme {
 
 // What Act computes for a batch of N observations.
 struct ActionBatch {
-  std::vector<int32_t> discrete;  // N actions
-  Matrix<float> continuous;       // A x N raw Gaussian samples (what log_prob refers to)
-  std::vector<float> clipped;     // N * A samples clipped to [-1, 1], env order, to send
-  Matrix<float> log_prob;         // 1 x N
-  Matrix<float> value;            // 1 x N (empty unless values were asked for)
+  std::vector<int32_t> discrete;   // N actions
+  Matrix<float> continuous;        // A x N raw Gaussian samples u (the mean if deterministic)
+  std::vector<float> env_actions;  // N * A squashed samples in [-1, 1], env order, to send
+  Matrix<float> log_prob;          // 1 x N: of the discrete action, or of u (kClip) / tanh(u)
+  Matrix<float> value;             // 1 x N (empty unless values were asked for)
 };
 
 class ActorCritic {
@@ -109,6 +120,12 @@ class ActorCritic {
   void Act(const Matrix<float>& observations, nn::Mode mode, bool deterministic, bool with_value,
            nn::Rng* rng, ActionBatch* out);
 
+  // log pi of Gaussian samples u (A x N) given the actor's means (A x N) into log_prob
+  // (1 x N): log N(u) for kClip, log N(u) minus the tanh's log-determinant for kTanh. Its
+  // gradient with respect to the mean and log_std is GaussianBackward's either way.
+  void ContinuousLogProb(const Matrix<float>& mean, const Matrix<float>& samples,
+                         Matrix<float>* log_prob);
+
   // V(s) for observations (observation_size x N) into `values` (1 x N).
   void Value(const Matrix<float>& observations, nn::Mode mode, nn::Rng* rng, Matrix<float>* values);
 
@@ -123,6 +140,7 @@ class ActorCritic {
   nn::Tape<float> act_critic_tape_;
   nn::Tape<float> value_tape_;
   Matrix<float> log_probs_;
+  Matrix<float> log_det_;
 };
 
 }  // namespace lander::trainer

@@ -14,6 +14,16 @@ namespace lander::trainer {
 
 using nn::Mode;
 
+PpoConfig FastPpoDefaults(bool continuous) {
+  PpoConfig c;
+  if (!continuous) return c;
+  // A unit-std Gaussian over actions the server clips to [-1, 1] is mostly noise, and the
+  // entropy bonus keeps it so: training returns lag far behind the mean action's.
+  c.initial_log_std = -1.0;
+  c.entropy_coef = 0.0;
+  return c;
+}
+
 Status ValidatePpoConfig(const PpoConfig& c) {
   auto bad = [](const std::string& what) {
     return Status::InvalidArgument("fast preset: " + what);
@@ -33,6 +43,9 @@ Status ValidatePpoConfig(const PpoConfig& c) {
   if (!(c.max_grad_norm > 0)) return bad("max grad norm must be > 0");
   if (!(c.adam_eps > 0)) return bad("Adam eps must be > 0");
   if (c.hidden.empty()) return bad("at least one hidden layer is needed");
+  if (c.squash != "clip" && c.squash != "tanh") {
+    return bad("squash must be clip or tanh, not '" + c.squash + "'");
+  }
   if (c.activation != "tanh" && c.activation != "relu") {
     return bad("activation must be tanh or relu, not '" + c.activation + "'");
   }
@@ -52,6 +65,7 @@ PolicySpec FastPolicySpec(const PpoConfig& config, bool continuous) {
   spec.actor = MlpSpec(kObservationSize, config.hidden, spec.action_size, activation);
   spec.critic = MlpSpec(kObservationSize, config.hidden, 1, activation);
   spec.initial_log_std = config.initial_log_std;
+  spec.squash = config.squash == "tanh" ? ActionSquash::kTanh : ActionSquash::kClip;
   spec.normalize_observations = config.normalize_observations;
   return spec;
 }
@@ -124,7 +138,7 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
       ro.log_probs[base + e] = act_.log_prob(0, e);
       ro.values[base + e] = act_.value(0, e);
     }
-    LANDER_RETURN_IF_ERROR(agent_.continuous() ? env->StepContinuous(act_.clipped, &step_)
+    LANDER_RETURN_IF_ERROR(agent_.continuous() ? env->StepContinuous(act_.env_actions, &step_)
                                                : env->StepDiscrete(act_.discrete, &step_));
     out->env_steps += n;
 
@@ -220,7 +234,7 @@ UpdateStats FastPpo::Update() {
           agent_.actor().Forward(mb_obs_, Mode::kTrain, &rng_, &actor_tape_);
       double entropy = 0;
       if (continuous) {
-        nn::GaussianLogProb(head, agent_.log_std().value, mb_cont_, &mb_logp_);
+        agent_.ContinuousLogProb(head, mb_cont_, &mb_logp_);
         entropy = nn::GaussianEntropy(agent_.log_std().value);
       } else {
         nn::LogSoftmax(head, &mb_log_probs_);

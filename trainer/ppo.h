@@ -46,6 +46,7 @@ struct PpoConfig {
   std::vector<int> hidden = {64, 64};
   std::string activation = "relu";  // of the hidden layers: tanh or relu
   double initial_log_std = 0.0;     // continuous actions
+  std::string squash = "clip";      // continuous actions: clip or tanh (see ActionSquash)
 };
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(PpoConfig, num_envs, rollout_steps, epochs,
@@ -53,7 +54,11 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(PpoConfig, num_envs, rollout_ste
                                                 gamma, gae_lambda, clip, value_coef, entropy_coef,
                                                 max_grad_norm, adam_eps, normalize_advantages,
                                                 normalize_rewards, normalize_observations, hidden,
-                                                activation, initial_log_std)
+                                                activation, initial_log_std, squash)
+
+// The fast preset's defaults for the discrete lander (PpoConfig's initialisers) or the
+// continuous one (which differ where measurement said so; see docs/trainer-continuous.md).
+PpoConfig FastPpoDefaults(bool continuous);
 
 // INVALID_ARGUMENT naming the first bad field.
 Status ValidatePpoConfig(const PpoConfig& config);

@@ -13,6 +13,8 @@ NLOHMANN_JSON_SERIALIZE_ENUM(nn::LayerKind, {{nn::LayerKind::kDense, "dense"},
                                              {nn::LayerKind::kDropout, "dropout"}})
 NLOHMANN_JSON_SERIALIZE_ENUM(ActionKind, {{ActionKind::kDiscrete, "discrete"},
                                           {ActionKind::kContinuous, "continuous"}})
+NLOHMANN_JSON_SERIALIZE_ENUM(ActionSquash,
+                             {{ActionSquash::kClip, "clip"}, {ActionSquash::kTanh, "tanh"}})
 
 namespace {
 
@@ -56,6 +58,7 @@ void to_json(nlohmann::json& j, const PolicySpec& spec) {
        {"actor", LayersToJson(spec.actor)},
        {"critic", LayersToJson(spec.critic)},
        {"initial_log_std", spec.initial_log_std},
+       {"squash", spec.squash},
        {"normalize_observations", spec.normalize_observations}};
 }
 
@@ -66,6 +69,7 @@ void from_json(const nlohmann::json& j, PolicySpec& spec) {
   spec.actor = LayersFromJson(j.at("actor"));
   spec.critic = LayersFromJson(j.at("critic"));
   spec.initial_log_std = j.value("initial_log_std", 0.0);
+  spec.squash = j.value("squash", ActionSquash::kClip);  // older checkpoints clipped
   spec.normalize_observations = j.value("normalize_observations", false);
 }
 

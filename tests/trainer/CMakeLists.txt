@@ -7,6 +7,7 @@ gtest_discover_tests(trainer_nn_test PROPERTIES LABELS unit)
 # In-process: scripted envs and the real simulator, tiny budgets (seconds in all).
 add_executable(trainer_unit_test
   checkpoint_test.cc
+  ppo_flags_test.cc
   ppo_test.cc
   rollout_test.cc
   train_test.cc

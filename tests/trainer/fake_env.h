@@ -56,12 +56,15 @@ class ScriptedEnv final : public VectorEnv {
   }
 
   Status StepContinuous(std::span<const float> actions, VectorStep* out) override {
+    last_continuous_actions_.assign(actions.begin(), actions.end());
     std::vector<double> a;
     for (int e = 0; e < num_envs(); ++e) a.push_back(actions[e * kContinuousActionSize]);
     return Step(a, out);
   }
 
   int steps_taken() const { return steps_; }
+  // The actions of the last StepContinuous, as sent (num_envs x 2, env order).
+  const std::vector<float>& last_continuous_actions() const { return last_continuous_actions_; }
 
   // The observation env e sees at step t of an episode.
   static std::vector<float> ObservationAt(int t, int e) {
@@ -100,6 +103,7 @@ class ScriptedEnv final : public VectorEnv {
   VectorEnvSpec spec_;
   std::vector<int> t_;
   int steps_ = 0;
+  std::vector<float> last_continuous_actions_;
 };
 
 // Wraps another factory: the envs of the `fail_generation`-th Make (0-based) break after

@@ -249,6 +249,36 @@ TEST(GaussianTest, LogProbMatchesTheDensity) {
               0.5 * std::log(2 * M_PI * M_E * 4.0) + 0.5 * std::log(2 * M_PI * M_E * 0.25), 1e-12);
 }
 
+// The density of a = tanh(u), u ~ N(mu, sigma^2), against probability mass over a small
+// interval of a (the Gaussian CDF at atanh of its ends) divided by its width: a closed form
+// independent of the log-determinant formula, checked near 0 and near the saturated ends.
+TEST(GaussianTest, TanhSquashedLogProbMatchesTheMassOfSmallIntervals) {
+  const double mu = 0.4, sigma = 0.8;
+  // P(lo < u < hi), from the tail it lies in (so that tiny masses keep their digits).
+  auto mass_between = [&](double lo, double hi) {
+    auto tail = [&](double x) { return 0.5 * std::erfc(x / (sigma * std::sqrt(2.0))); };
+    return lo > mu ? tail(lo - mu) - tail(hi - mu) : tail(mu - hi) - tail(mu - lo);
+  };
+  Mat mean(1, 1), log_std(1, 1);
+  mean << mu;
+  log_std << std::log(sigma);
+  for (const double a : {-0.999, -0.9, -0.3, 0.0, 0.5, 0.95, 0.9999}) {
+    Mat u(1, 1), log_det, lp;
+    u << std::atanh(a);
+    GaussianLogProb(mean, log_std, u, &lp);
+    TanhLogDetJacobian(u, &log_det);
+    const double h = 1e-6 * (1 - std::abs(a));
+    const double mass = mass_between(std::atanh(a - h), std::atanh(a + h));
+    EXPECT_NEAR(lp(0, 0) - log_det(0, 0), std::log(mass / (2 * h)), 1e-5) << "a = " << a;
+    EXPECT_NEAR(log_det(0, 0), std::log(1 - a * a), 1e-9) << "a = " << a;
+  }
+  // Stable where 1 - tanh(u)^2 underflows in double: log(4) - 2|u| asymptotically.
+  Mat far(2, 1), log_det;
+  far << 400.0, -400.0;
+  TanhLogDetJacobian(far, &log_det);
+  EXPECT_NEAR(log_det(0, 0), 2 * (std::log(4.0) - 2 * 400.0), 1e-9);
+}
+
 // ---- Losses ---------------------------------------------------------------------------------
 
 TEST(LossTest, ClippedSurrogateGradientBothReductions) {

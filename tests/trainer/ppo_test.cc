@@ -12,6 +12,7 @@
 
 #include "tests/trainer/fake_env.h"
 #include "trainer/article.h"
+#include "trainer/nn/distributions.h"
 #include "trainer/state_io.h"
 
 namespace lander::trainer {
@@ -175,6 +176,53 @@ TEST(FastPpoTest, LearnsAContinuousBandit) {
   EXPECT_LT(ppo.agent().log_std().value(0, 0), 0.0);  // it grew more certain
 }
 
+// What is sent is clamp(u) or tanh(u) of the stored sample u, and the log-probabilities
+// stored while acting are the ones the update recomputes (so the first ratio is exactly 1).
+TEST(FastPpoTest, ContinuousActionsAndLogProbsFollowTheSquash) {
+  for (const std::string squash : {"clip", "tanh"}) {
+    PpoConfig c = SmallConfig();
+    c.squash = squash;
+    c.initial_log_std = 0.5;  // wide, so that some samples fall outside [-1, 1]
+    FastPpo ppo(c, /*continuous=*/true, 5);
+    ScriptedEnv env({.num_envs = 2, .episode_length = 4, .continuous = true});
+    VectorStep first;
+    ASSERT_TRUE(env.Reset({}, &first).ok());
+    ppo.Begin(first);
+    IterationResult result;
+    ASSERT_TRUE(ppo.Collect(&env, &result).ok());
+    const Rollout& ro = ppo.rollout();
+    nn::Tape<float> tape;
+    const Matrix<float> mean =
+        ppo.agent().actor().Forward(ro.observations, nn::Mode::kEval, nullptr, &tape);
+    Matrix<float> gaussian, log_prob;
+    nn::GaussianLogProb(mean, ppo.agent().log_std().value, ro.continuous, &gaussian);
+    ppo.agent().ContinuousLogProb(mean, ro.continuous, &log_prob);
+    int outside = 0;
+    for (int i = 0; i < ro.size(); ++i) {
+      EXPECT_NEAR(log_prob(0, i), ro.log_probs[i], 1e-5) << squash << " sample " << i;
+      double log_det = 0;
+      for (int d = 0; d < 2; ++d) {
+        const float u = ro.continuous(d, i);
+        outside += std::abs(u) > 1;
+        log_det += std::log(1 - std::tanh(double{u}) * std::tanh(double{u}));
+      }
+      EXPECT_NEAR(log_prob(0, i), gaussian(0, i) - (squash == "tanh" ? log_det : 0.0), 1e-4);
+    }
+    EXPECT_GT(outside, 0);
+    // The last step's actions, as the env received them.
+    const int last = (c.rollout_steps - 1) * c.num_envs;
+    for (int e = 0; e < c.num_envs; ++e) {
+      for (int d = 0; d < 2; ++d) {
+        const float u = ro.continuous(d, last + e);
+        const float sent = env.last_continuous_actions()[e * 2 + d];
+        EXPECT_FLOAT_EQ(sent, squash == "tanh" ? std::tanh(u) : std::clamp(u, -1.0f, 1.0f));
+      }
+    }
+    const UpdateStats stats = ppo.Update();
+    EXPECT_EQ(stats.clip_fraction, 0.0);  // one minibatch, one epoch: ratio 1 before the step
+  }
+}
+
 TEST(ArticlePpoTest, LearnsADiscreteBanditOneEpisodePerUpdate) {
   ArticlePpo article(ArticleConfig(), 5);
   ScriptedEnv env(
@@ -233,12 +281,16 @@ TEST(PolicySpecTest, JsonRoundTripKeepsEveryField) {
   spec.critic = MlpSpec(8, {12, 6}, 1, nn::LayerKind::kRelu);
   spec.actor[2].prelu_init = 0.1;
   spec.initial_log_std = -0.7;
+  spec.squash = ActionSquash::kTanh;
   spec.normalize_observations = true;
-  const nlohmann::json j = spec;
+  nlohmann::json j = spec;
   const PolicySpec back = j.get<PolicySpec>();
   EXPECT_EQ(back.action_kind, spec.action_kind);
   EXPECT_EQ(back.action_size, 2);
   EXPECT_EQ(back.initial_log_std, -0.7);
+  EXPECT_EQ(back.squash, ActionSquash::kTanh);
+  j.erase("squash");  // a checkpoint from before the option: it clipped
+  EXPECT_EQ(j.get<PolicySpec>().squash, ActionSquash::kClip);
   EXPECT_TRUE(back.normalize_observations);
   ASSERT_EQ(back.actor.size(), spec.actor.size());
   EXPECT_EQ(back.actor[1].kind, nn::LayerKind::kDropout);

@@ -8,9 +8,11 @@
 # summary: steps, episodes and wall-clock to the solve, the run's total (selection included),
 # and the evaluation.
 #
-#   trainer/bench/solve.sh [--build DIR] [--preset fast|article] [--seeds "1 2 3 4 5"]
-#                          [--out DIR] [--eval-episodes 100] [-- extra lander-train flags]
+#   trainer/bench/solve.sh [--build DIR] [--preset fast|article] [--continuous]
+#                          [--seeds "1 2 3 4 5"] [--out DIR] [--eval-episodes 100]
+#                          [-- extra lander-train flags]
 #
+# --continuous trains on LunarLanderContinuous-v3 (fast preset, with its continuous defaults).
 # Budgets are lander-train's preset defaults (fast: 1M env steps; article: 3,000 episodes)
 # unless the extra flags say otherwise. Needs a build with lander-server and lander-train.
 set -euo pipefail
@@ -18,6 +20,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build="$root/build"
 preset=fast
+variant=()
 seeds="1 2 3 4 5"
 out=""
 eval_episodes=100
@@ -26,6 +29,7 @@ while (($#)); do
   case "$1" in
     --build) build=$2; shift 2 ;;
     --preset) preset=$2; shift 2 ;;
+    --continuous) variant=(--continuous); shift ;;
     --seeds) seeds=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --eval-episodes) eval_episodes=$2; shift 2 ;;
@@ -69,8 +73,9 @@ start_server() {
 
 field() { sed -n "s/.*\b$1=\([^ ]*\).*/\1/p" "$2"; }
 
-printf "%s preset, %s deterministic eval episodes, machine: %s cores (%s)\n" "$preset" \
-  "$eval_episodes" "$(nproc)" "$(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)"
+printf "%s preset%s, %s deterministic eval episodes, machine: %s cores (%s)\n" "$preset" \
+  "${variant:+, continuous}" "$eval_episodes" "$(nproc)" \
+  "$(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)"
 printf "%-5s %-7s %9s %11s %7s | %11s %7s %10s | %20s\n" seed solved episodes "env steps" \
   "wall s" "total steps" "total s" "best val" "eval mean +- std"
 rows="$out/rows.txt"
@@ -79,8 +84,9 @@ for seed in $seeds; do
   dir="$out/seed-$seed"
   mkdir -p "$dir"
   start_server "$dir/server"
-  "$train_bin" train --server "$address" --preset "$preset" --seed "$seed" --output "$dir" \
-    --metrics off --progress-every 10 "${extra[@]}" >"$dir/train.log" 2>"$dir/train.err"
+  "$train_bin" train --server "$address" --preset "$preset" --seed "$seed" "${variant[@]}" \
+    --output "$dir" --metrics off --progress-every 10 "${extra[@]}" \
+    >"$dir/train.log" 2>"$dir/train.err"
   policy="$dir/best.bin"
   [[ -f "$policy" ]] || policy="$dir/checkpoint.bin"
   "$train_bin" eval --server "$address" --checkpoint "$policy" \

@@ -1,9 +1,9 @@
 // Copyright 2026 The Lunar Lander Service Authors.
 //
 // The policy heads: a softmax categorical over logits (discrete lander) and a diagonal
-// Gaussian with a state-independent log-std (continuous lander). Both are evaluated column-wise
-// over a batch and give back dL/d(network output) from per-sample gradients of the loss with
-// respect to log-probability and entropy, which is all PPO needs.
+// Gaussian with a state-independent log-std (continuous lander), optionally tanh-squashed. Both are
+// evaluated column-wise over a batch and give back dL/d(network output) from per-sample gradients
+// of the loss with respect to log-probability and entropy, which is all PPO needs.
 //
 // Per-sample quantities are 1 x batch matrices, as the batch runs along the columns.
 //
@@ -119,6 +119,18 @@ void GaussianBackward(const Matrix<T>& mean, const Matrix<T>& log_std, const Mat
     d_mean->col(j).array() = g_log_prob(0, j) * z * inv_std;
     d_log_std->col(0).array() += g_log_prob(0, j) * (z.square() - T(1)) + g_entropy(0, j);
   }
+}
+
+// Tanh squashing, a = tanh(u) for a Gaussian sample u: the density of a is N(u) / |da/du|, so
+// log pi(a) = log N(u) - sum_i log(1 - tanh(u_i)^2). Writes that sum per column of u
+// (A x batch) into log_det (1 x batch), computed stably as 2 (log 2 - u - softplus(-2u)).
+// It does not depend on the distribution's parameters, so it adds nothing to their gradients
+// (GaussianBackward of u is the gradient of the squashed log-probability too).
+template <typename T>
+void TanhLogDetJacobian(const Matrix<T>& u, Matrix<T>* log_det) {
+  const auto x = (T(-2) * u.array()).eval();
+  const auto softplus = (x.max(T(0)) + (-x.abs()).exp().log1p()).eval();
+  *log_det = (T(2) * (static_cast<T>(std::numbers::ln2) - u.array() - softplus)).colwise().sum();
 }
 
 // Writes mean + std * N(0, 1) for column `col` into out (A values).

@@ -1,0 +1,87 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+//
+// The fast preset's flags: the variant (--continuous) picks the defaults, and every flag given
+// overrides them, whichever variant.
+
+#include "trainer/ppo_flags.h"
+
+#include <gtest/gtest.h>
+
+namespace lander::trainer {
+namespace {
+
+// Parses `command_line` as lander-train's train command would, into *out.
+Status Parse(const std::string& command_line, PpoConfig* out) {
+  CLI::App app;
+  bool continuous = false;
+  app.add_flag("--continuous", continuous);
+  FastPpoFlags flags;
+  flags.Add(&app);
+  app.parse(command_line, /*program_name_included=*/false);
+  return flags.Resolve(continuous, out);
+}
+
+TEST(FastPpoFlagsTest, TheVariantPicksTheDefaults) {
+  PpoConfig discrete, continuous;
+  ASSERT_TRUE(Parse("", &discrete).ok());
+  ASSERT_TRUE(Parse("--continuous", &continuous).ok());
+  EXPECT_EQ(nlohmann::json(discrete), nlohmann::json(FastPpoDefaults(false)));
+  EXPECT_EQ(nlohmann::json(continuous), nlohmann::json(FastPpoDefaults(true)));
+  // The defaults do differ (else this test checks nothing).
+  EXPECT_NE(nlohmann::json(discrete), nlohmann::json(continuous));
+}
+
+TEST(FastPpoFlagsTest, EveryFlagGivenOverridesEitherVariant) {
+  const std::string flags =
+      "--envs 8 --lr 1e-3 --no-anneal-lr --rollout-steps 32 --epochs 3 --minibatches 4 "
+      "--gamma 0.99 --gae-lambda 0.9 --clip 0.3 --ent-coef 0.02 --vf-coef 0.7 "
+      "--max-grad-norm 0.9 --adam-eps 1e-7 --no-adv-norm --no-reward-norm --no-obs-norm "
+      "--hidden 32,16 --activation tanh --init-log-std -0.3 --squash tanh";
+  for (const std::string variant : {"", "--continuous "}) {
+    PpoConfig c;
+    ASSERT_TRUE(Parse(variant + flags, &c).ok());
+    EXPECT_EQ(c.num_envs, 8);
+    EXPECT_EQ(c.learning_rate, 1e-3);
+    EXPECT_FALSE(c.anneal_learning_rate);
+    EXPECT_EQ(c.rollout_steps, 32);
+    EXPECT_EQ(c.epochs, 3);
+    EXPECT_EQ(c.minibatches, 4);
+    EXPECT_EQ(c.gamma, 0.99);
+    EXPECT_EQ(c.gae_lambda, 0.9);
+    EXPECT_EQ(c.clip, 0.3);
+    EXPECT_EQ(c.entropy_coef, 0.02);
+    EXPECT_EQ(c.value_coef, 0.7);
+    EXPECT_EQ(c.max_grad_norm, 0.9);
+    EXPECT_EQ(c.adam_eps, 1e-7);
+    EXPECT_FALSE(c.normalize_advantages);
+    EXPECT_FALSE(c.normalize_rewards);
+    EXPECT_FALSE(c.normalize_observations);
+    EXPECT_EQ(c.hidden, (std::vector<int>{32, 16}));
+    EXPECT_EQ(c.activation, "tanh");
+    EXPECT_EQ(c.initial_log_std, -0.3);
+    EXPECT_EQ(c.squash, "tanh");
+  }
+}
+
+TEST(FastPpoFlagsTest, OneFlagChangesOneFieldOfTheContinuousDefaults) {
+  PpoConfig c;
+  ASSERT_TRUE(Parse("--continuous --ent-coef 0.004", &c).ok());
+  PpoConfig expected = FastPpoDefaults(true);
+  expected.entropy_coef = 0.004;
+  EXPECT_EQ(nlohmann::json(c), nlohmann::json(expected));
+  // A flag set to the other variant's default is still a flag given.
+  ASSERT_TRUE(Parse("--continuous --init-log-std 0", &c).ok());
+  EXPECT_EQ(c.initial_log_std, 0.0);
+}
+
+TEST(FastPpoFlagsTest, ABadWidthListIsAnError) {
+  PpoConfig c;
+  const Status s = Parse("--hidden 64,x", &c);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("64,x"), std::string::npos);
+  EXPECT_FALSE(Parse("--hidden 64x", &c).ok());
+  EXPECT_THROW(Parse("--squash sigmoid", &c), CLI::ValidationError);
+}
+
+}  // namespace
+}  // namespace lander::trainer

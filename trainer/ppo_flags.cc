@@ -1,0 +1,106 @@
+// Copyright 2026 The Lunar Lander Service Authors.
+
+#include "trainer/ppo_flags.h"
+
+#include <sstream>
+
+namespace lander::trainer {
+namespace {
+
+std::string Show(bool v) { return v ? "on" : "off"; }
+std::string Show(const std::string& v) { return v; }
+std::string Show(const std::vector<int>& widths) {
+  std::string s;
+  for (int w : widths) s += (s.empty() ? "" : ",") + std::to_string(w);
+  return s;
+}
+template <typename T>
+std::string Show(const T& v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+// " [X]" or " [X; continuous Y]".
+template <typename T>
+std::string DefaultsNote(T PpoConfig::*field) {
+  const std::string discrete = Show(FastPpoDefaults(false).*field);
+  const std::string continuous = Show(FastPpoDefaults(true).*field);
+  if (discrete == continuous) return " [" + discrete + "]";
+  return " [" + discrete + "; continuous " + continuous + "]";
+}
+
+}  // namespace
+
+template <typename T>
+CLI::Option* FastPpoFlags::Bind(CLI::App* app, const std::string& names, T PpoConfig::*field,
+                                const std::string& help) {
+  const std::string text = help + " (fast)" + DefaultsNote(field);
+  CLI::Option* option = nullptr;
+  if constexpr (std::is_same_v<T, bool>) {
+    option = app->add_flag(names, parsed_.*field, text);
+  } else {
+    option = app->add_option(names, parsed_.*field, text);
+  }
+  fields_.push_back(
+      {option, [field](const PpoConfig& from, PpoConfig* to) { to->*field = from.*field; }});
+  return option;
+}
+
+void FastPpoFlags::Add(CLI::App* app) {
+  Bind(app, "--envs", &PpoConfig::num_envs, "envs stepped together")->check(CLI::PositiveNumber);
+  Bind(app, "--lr", &PpoConfig::learning_rate, "learning rate");
+  Bind(app, "--anneal-lr,!--no-anneal-lr", &PpoConfig::anneal_learning_rate,
+       "anneal the learning rate linearly to 0 over the budget");
+  Bind(app, "--rollout-steps", &PpoConfig::rollout_steps, "steps per env per update");
+  Bind(app, "--epochs", &PpoConfig::epochs, "passes over each rollout");
+  Bind(app, "--minibatches", &PpoConfig::minibatches, "minibatches per epoch");
+  Bind(app, "--gamma", &PpoConfig::gamma, "discount");
+  Bind(app, "--gae-lambda", &PpoConfig::gae_lambda, "GAE lambda");
+  Bind(app, "--clip", &PpoConfig::clip, "PPO clip range");
+  Bind(app, "--ent-coef", &PpoConfig::entropy_coef, "entropy bonus");
+  Bind(app, "--vf-coef", &PpoConfig::value_coef, "value loss weight");
+  Bind(app, "--max-grad-norm", &PpoConfig::max_grad_norm, "global gradient-norm clip");
+  Bind(app, "--adam-eps", &PpoConfig::adam_eps, "Adam epsilon");
+  Bind(app, "--adv-norm,!--no-adv-norm", &PpoConfig::normalize_advantages,
+       "normalise advantages per minibatch");
+  Bind(app, "--reward-norm,!--no-reward-norm", &PpoConfig::normalize_rewards,
+       "scale rewards by the running std of the discounted return");
+  Bind(app, "--obs-norm,!--no-obs-norm", &PpoConfig::normalize_observations,
+       "normalise observations by their running mean and std");
+  hidden_option_ = app->add_option(
+      "--hidden", hidden_,
+      "hidden layer widths, comma-separated (fast)" + DefaultsNote(&PpoConfig::hidden));
+  Bind(app, "--activation", &PpoConfig::activation, "hidden activation, tanh or relu")
+      ->check(CLI::IsMember({"tanh", "relu"}));
+  Bind(app, "--init-log-std", &PpoConfig::initial_log_std,
+       "initial log-std of the Gaussian policy (--continuous)");
+  Bind(app, "--squash", &PpoConfig::squash,
+       "how a Gaussian sample becomes an action in [-1, 1]: clip (log-probabilities of the "
+       "sample) or tanh (with its log-determinant) (--continuous)")
+      ->check(CLI::IsMember({"clip", "tanh"}));
+}
+
+Status FastPpoFlags::Resolve(bool continuous, PpoConfig* out) const {
+  *out = FastPpoDefaults(continuous);
+  for (const Field& f : fields_) {
+    if (f.option->count() > 0) f.copy(parsed_, out);
+  }
+  if (hidden_option_ != nullptr && hidden_option_->count() > 0) {
+    out->hidden.clear();
+    std::stringstream widths(hidden_);
+    for (std::string w; std::getline(widths, w, ',');) {
+      try {
+        size_t used = 0;
+        out->hidden.push_back(std::stoi(w, &used));
+        if (used != w.size()) throw std::invalid_argument(w);
+      } catch (const std::exception&) {
+        return Status::InvalidArgument("--hidden: '" + hidden_ +
+                                       "' is not a list of widths like 64,64");
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace lander::trainer
