@@ -301,6 +301,21 @@ TEST(PolicySpecTest, JsonRoundTripKeepsEveryField) {
   EXPECT_EQ(back.critic[1].kind, nn::LayerKind::kRelu);
 }
 
+// The settings a checkpoint stores (and --resume trains on) keep the continuous fields; a
+// checkpoint from before --squash existed clipped.
+TEST(PpoConfigTest, JsonRoundTripKeepsTheContinuousSettings) {
+  PpoConfig c = FastPpoDefaults(/*continuous=*/true);
+  c.squash = "tanh";
+  nlohmann::json j = c;
+  const PpoConfig back = j.get<PpoConfig>();
+  EXPECT_EQ(back.squash, "tanh");
+  EXPECT_EQ(back.initial_log_std, c.initial_log_std);
+  EXPECT_EQ(back.entropy_coef, c.entropy_coef);
+  j.erase("squash");
+  EXPECT_EQ(j.get<PpoConfig>().squash, "clip");
+  EXPECT_EQ(FastPolicySpec(back, true).squash, ActionSquash::kTanh);
+}
+
 TEST(FastPpoTest, NormalisersTravelWithTheCheckpoint) {
   PpoConfig c = SmallConfig();
   c.normalize_observations = true;
