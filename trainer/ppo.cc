@@ -17,10 +17,10 @@ using nn::Mode;
 PpoConfig FastPpoDefaults(bool continuous) {
   PpoConfig c;
   if (!continuous) return c;
-  // A unit-std Gaussian over actions the server clips to [-1, 1] is mostly noise, and the
-  // entropy bonus keeps it so: training returns lag far behind the mean action's.
+  // A unit-std Gaussian over actions the server clips to [-1, 1] is mostly noise: training
+  // returns then lag far behind the mean action's and never reach the solve rule. The
+  // entropy bonus stays (without it a run can collapse its noise while hovering).
   c.initial_log_std = -1.0;
-  c.entropy_coef = 0.0;
   return c;
 }
 
