@@ -25,9 +25,15 @@ if(LANDER_ARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 # Eigen must never spawn threads of its own: the trainer parallelises across envs.
 add_compile_definitions(EIGEN_DONT_PARALLELIZE)
+# Sanitizer builds (scripts/test.sh makes one of each, with clang, -O1 and line tables only):
+# every report is fatal (-fno-sanitize-recover=all), so a finding cannot scroll by unnoticed.
+if(LANDER_ENABLE_SANITIZERS AND LANDER_ENABLE_TSAN)
+  message(FATAL_ERROR "LANDER_ENABLE_SANITIZERS and LANDER_ENABLE_TSAN are exclusive")
+endif()
 if(LANDER_ENABLE_SANITIZERS)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 elseif(LANDER_ENABLE_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)

@@ -3,6 +3,11 @@
 
 add_subdirectory(proto)  # lander_health_proto
 
+# A Prometheus endpoint read over plain HTTP (the tests and `lander-client load`).
+add_library(lander_metrics_scrape STATIC metrics_scrape.cc)
+target_include_directories(lander_metrics_scrape PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lander_metrics_scrape PUBLIC lander_sim)
+
 add_library(lander_client
   channel.cc
   lander_client.cc
@@ -16,8 +21,9 @@ target_link_libraries(lander_client PUBLIC lander_sim lander_proto lander_health
 add_executable(lander-client
   tools/lander_client_main.cc
   tools/bench.cc
+  tools/load.cc
   tools/play.cc
 )
-target_link_libraries(lander-client PRIVATE lander_client lander_render CLI11::CLI11
+target_link_libraries(lander-client PRIVATE lander_client lander_metrics_scrape lander_render CLI11::CLI11
                                             nlohmann_json::nlohmann_json)
 install(TARGETS lander-client RUNTIME DESTINATION bin)

@@ -1,15 +1,115 @@
 #!/usr/bin/env bash
 # The README's test command. On a fresh Debian bookworm machine (as root, or with sudo) it
-# installs every package the suites need, builds the project, and runs all suites with ctest:
-# unit, slow (statistics), integration (real lander-server processes on loopback) and docker
-# (images built from this tree, the compose stack with Prometheus). Extra arguments go to
-# ctest, e.g. `scripts/test.sh -L unit`.
+# installs every package the suites need and runs three builds, each in its own folder:
+#   build       Release, every suite: unit, slow (statistics), integration (real lander-server
+#               processes on loopback) and docker (images built from this tree, the compose
+#               stack with Prometheus). Extra arguments go to this ctest, e.g. `-L unit`.
+#   build-asan  clang, AddressSanitizer + UndefinedBehaviorSanitizer (+ LeakSanitizer): the unit
+#               and integration suites, and the fuzz smoke when the tree has fuzz targets.
+#   build-tsan  clang, ThreadSanitizer: the threaded suites only (worker pool, registry,
+#               sessions, server lifecycle, trainer recovery).
+# Any sanitizer report, from a test binary or from a server/client/trainer process a test
+# started, fails the run: every report is fatal and is also written to a log folder that is
+# checked after each suite. LANDER_TEST_STAGES selects stages (default "release asan tsan").
 set -euo pipefail
 cd "$(dirname "$0")/.."
+ROOT=$PWD
 
 bash scripts/install-deps.sh
 
+STAGES=${LANDER_TEST_STAGES:-release asan tsan}
 BUILD_DIR=${BUILD_DIR:-build}
-cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DLANDER_BUILD_TESTS=ON
-cmake --build "$BUILD_DIR" -j"$(nproc)"
-ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 "$@"
+JOBS=$(nproc)
+# ccache only when this machine has it (a clean CI machine may not; it must not be required).
+LAUNCHER=()
+if command -v ccache >/dev/null; then LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+SECONDS=0
+stage_times=()
+
+# The one trainer test that trains to a solve (minutes in Release) stays out of the
+# sanitizer builds: every code path it takes is also taken by CliTrainsEvaluatesAndResumes.
+SLOW_UNDER_SANITIZERS='CliSolvesWithTheDefaults'
+
+release_stage() {
+  cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DLANDER_BUILD_TESTS=ON \
+    "${LAUNCHER[@]}"
+  cmake --build "$BUILD_DIR" -j"$JOBS"
+  ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 "$@"
+}
+
+# configure_sanitized DIR OPTION...: a clang build with -O1 and line tables only (enough for
+# symbolised stacks at a fraction of full debug info's compile time), no benchmarks.
+configure_sanitized() {
+  local dir=$1
+  shift
+  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" \
+    -DLANDER_BUILD_TESTS=ON -DLANDER_BUILD_BENCHMARKS=OFF "${LAUNCHER[@]}" "$@"
+}
+
+# check_reports DIR: fails (printing them) if any sanitizer wrote a report into DIR.
+check_reports() {
+  local dir=$1
+  if compgen -G "$dir/*" >/dev/null; then
+    echo "test.sh: sanitizer reports in $dir:" >&2
+    for f in "$dir"/*; do
+      echo "==== $f" >&2
+      cat "$f" >&2
+    done
+    return 1
+  fi
+}
+
+asan_stage() {
+  local dir=$BUILD_DIR-asan
+  configure_sanitized "$dir" -DLANDER_ENABLE_SANITIZERS=ON -DLANDER_BUILD_FUZZERS=ON
+  cmake --build "$dir" -j"$JOBS"
+  local reports=$ROOT/$dir/sanitizer-reports
+  rm -rf "$reports" && mkdir -p "$reports"
+  # Inherited by every process the tests start (tests/support/server_process.cc execs the
+  # server with the test's environment), so a report in a server fails the run too.
+  export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:strict_string_checks=1:check_initialization_order=1:detect_stack_use_after_return=1:log_path=$reports/asan"
+  export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:log_path=$reports/ubsan"
+  export LSAN_OPTIONS="suppressions=$ROOT/tests/sanitizers/lsan.supp"
+  ctest --test-dir "$dir" --output-on-failure --timeout 1800 -L 'unit|integration' \
+    -E "$SLOW_UNDER_SANITIZERS"
+  check_reports "$reports"
+  # The fuzz smoke (tests/fuzz, LANDER_BUILD_FUZZERS) shares this build; a tree without fuzz
+  # targets has no tests with that label, which is not an error.
+  if ctest --test-dir "$dir" -N -L fuzz | grep -q 'Total Tests: [1-9]'; then
+    ctest --test-dir "$dir" --output-on-failure -L fuzz
+    check_reports "$reports"
+  else
+    echo "test.sh: no fuzz targets in this tree; fuzz smoke skipped"
+  fi
+  unset ASAN_OPTIONS UBSAN_OPTIONS LSAN_OPTIONS
+}
+
+# The threaded suites and the binaries they start.
+TSAN_TARGETS=(sim_tests server_unit_tests server_integration_tests trainer_unit_test
+              trainer_e2e_test lander-server lander-train)
+TSAN_TESTS='WorkerPoolTest\.|EnvRegistryTest\.|ServerLifecycleTest\.|WireContractTest\.(Session|Deep|Overlapping|OtherClients)|TrainTest\.Recovers|TrainerE2eTest\.(Recovers|EnvsSpread|CtrlC)'
+
+tsan_stage() {
+  local dir=$BUILD_DIR-tsan
+  configure_sanitized "$dir" -DLANDER_ENABLE_TSAN=ON
+  cmake --build "$dir" -j"$JOBS" --target "${TSAN_TARGETS[@]}"
+  local reports=$ROOT/$dir/sanitizer-reports
+  rm -rf "$reports" && mkdir -p "$reports"
+  export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$ROOT/tests/sanitizers/tsan.supp:log_path=$reports/tsan"
+  ctest --test-dir "$dir" --output-on-failure --timeout 1800 -R "$TSAN_TESTS"
+  check_reports "$reports"
+  unset TSAN_OPTIONS
+}
+
+for stage in $STAGES; do
+  start=$SECONDS
+  case $stage in
+    release) release_stage "$@" ;;
+    asan) asan_stage ;;
+    tsan) tsan_stage ;;
+    *) echo "test.sh: unknown stage '$stage' (release, asan, tsan)" >&2; exit 2 ;;
+  esac
+  stage_times+=("$stage $((SECONDS - start)) s")
+done
+echo "test.sh: all stages passed (${stage_times[*]}; total $SECONDS s)"

@@ -23,7 +23,9 @@
 #include <thread>
 
 #include "server/env_registry.h"
+#include "server/exposer_stop.h"
 #include "server/lander_service.h"
+#include "server/process_metrics.h"
 #include "server/request_runner.h"
 #include "server/server_config.h"
 #include "server/server_metrics.h"
@@ -49,6 +51,7 @@ std::string HostOf(const std::string& address) {
 
 int Serve(const Flags& flags) {
   lander::server::ServerMetrics metrics(flags.limits.max_envs_total);
+  const auto process_metrics = std::make_shared<lander::server::ProcessMetrics>();
   std::unique_ptr<prometheus::Exposer> exposer;
   std::string metrics_address = "disabled";
   if (!flags.metrics.empty()) {
@@ -59,6 +62,7 @@ int Serve(const Flags& flags) {
       return 1;
     }
     exposer->RegisterCollectable(metrics.registry());
+    exposer->RegisterCollectable(process_metrics);
     const auto ports = exposer->GetListeningPorts();
     metrics_address =
         HostOf(flags.metrics) + ":" + (ports.empty() ? std::string("?") : std::to_string(ports[0]));
@@ -117,9 +121,9 @@ int Serve(const Flags& flags) {
   service.WaitForCallsToEnd();  // OnDone of the last reactors may still be running
   registry.StopReaper();        // it disposes of vectors through the pool, which goes next
   spdlog::info("drained; {} env(s) still allocated are freed now, exiting", registry.envs_live());
-  // Stopping civetweb takes 2 s once it has served a request (its poll quantum); the process
-  // ends right after this, so the exposer is left to the OS instead of delaying every exit.
-  (void)exposer.release();
+  // Freed and joined like everything else (LeakSanitizer checks this exit), without waiting
+  // out civetweb's 2 s accept quantum.
+  lander::server::StopExposer(std::move(exposer), flags.metrics);
   return 0;
 }
 

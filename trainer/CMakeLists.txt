@@ -23,7 +23,7 @@ add_library(lander_trainer
 target_include_directories(lander_trainer PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lander_trainer
   PUBLIC lander_nn lander_sim nlohmann_json::nlohmann_json prometheus-cpp::core
-         prometheus-cpp::pull
+         prometheus-cpp::pull lander_exposer_stop
   PRIVATE lander_client lander_render spdlog::spdlog ZLIB::ZLIB)
 
 add_executable(lander-train main.cc)

@@ -4,6 +4,8 @@
 
 #include <exception>
 
+#include "server/exposer_stop.h"
+
 namespace lander::trainer {
 namespace {
 
@@ -63,6 +65,8 @@ TrainerMetrics::TrainerMetrics(const std::string& preset)
   validations_ = MakeCounter(r, "lander_trainer_validations_total",
                              "Validations of the policy run during the selection phase");
 }
+
+TrainerMetrics::~TrainerMetrics() { lander::server::StopExposer(std::move(exposer_), address_); }
 
 Status TrainerMetrics::Serve(const std::string& address, const std::string& preset,
                              std::unique_ptr<TrainerMetrics>* out) {

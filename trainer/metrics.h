@@ -47,6 +47,8 @@ class TrainerMetrics {
  public:
   // Metrics without an endpoint (for tests, or when no address is given).
   explicit TrainerMetrics(const std::string& preset);
+  // Stops the endpoint promptly (see server/exposer_stop.h) before the registry goes.
+  ~TrainerMetrics();
   // Also serves them on http://<address>/metrics ("host:port"; port 0 picks a free one).
   // UNAVAILABLE if the address cannot be bound.
   static Status Serve(const std::string& address, const std::string& preset,

@@ -18,6 +18,7 @@
 #include "client/lander_client.h"
 #include "client/remote_vector_env.h"
 #include "client/session.h"
+#include "client/tools/action_source.h"
 #include "server/sim/local_vector_env.h"
 #include "server/sim/worker_pool.h"
 
@@ -35,38 +36,6 @@ std::string Fmt(const char* format, double value) {
   std::snprintf(buffer, sizeof(buffer), format, value);
   return buffer;
 }
-
-// A cheap deterministic action stream (xorshift64*), so remote and in-process runs step the
-// same kind of episodes and action generation costs next to nothing.
-class ActionSource {
- public:
-  ActionSource(uint64_t seed, int num_envs, bool continuous)
-      : state_(seed * 0x9E3779B97F4A7C15ull + 1),
-        continuous_(continuous),
-        discrete_(continuous ? 0 : num_envs),
-        floats_(continuous ? num_envs * kContinuousActionSize : 0) {}
-
-  void Next() {
-    for (int32_t& a : discrete_) a = static_cast<int32_t>(Draw() >> 62);
-    for (float& a : floats_) a = static_cast<float>(Draw() >> 40) / 8388608.0f - 1.0f;
-  }
-  bool continuous() const { return continuous_; }
-  std::span<const int32_t> discrete() const { return discrete_; }
-  std::span<const float> floats() const { return floats_; }
-
- private:
-  uint64_t Draw() {
-    state_ ^= state_ >> 12;
-    state_ ^= state_ << 25;
-    state_ ^= state_ >> 27;
-    return state_ * 0x2545F4914F6CDD1Dull;
-  }
-
-  uint64_t state_;
-  bool continuous_;
-  std::vector<int32_t> discrete_;
-  std::vector<float> floats_;
-};
 
 Status StepOnce(VectorEnv* env, ActionSource* actions, VectorStep* out) {
   actions->Next();

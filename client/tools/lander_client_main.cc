@@ -1,7 +1,7 @@
 // Copyright 2026 The Lunar Lander Service Authors.
 //
 // lander-client: smoke tests, play and benchmarks against a lander-server.
-//   lander-client [--server HOST:PORT] spec | health | play ... | bench ...
+//   lander-client [--server HOST:PORT] spec | health | play ... | bench ... | load ...
 
 #include <google/protobuf/util/json_util.h>
 
@@ -15,6 +15,7 @@
 #include "client/channel.h"
 #include "client/lander_client.h"
 #include "client/tools/bench.h"
+#include "client/tools/load.h"
 #include "client/tools/play.h"
 
 namespace {
@@ -106,6 +107,45 @@ int main(int argc, char** argv) {
   bench_cmd->add_flag("--continuous", bench.continuous, "Step continuous envs");
   bench_cmd->add_option("--json", bench.json_path, "Also write the figures to this file");
 
+  CLI::App* load_cmd = app.add_subcommand(
+      "load",
+      "Many concurrent session streams (optionally with churn); throughput, latency, "
+      "errors and the server's memory");
+  lander::LoadOptions load;
+  load_cmd->add_option("--sessions", load.sessions, "Concurrent session streams")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  load_cmd->add_option("--envs", load.envs, "Envs in each session's vector")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  load_cmd->add_option("--seconds", load.seconds, "Stepping time")
+      ->check(CLI::Range(0.001, 86400.0))
+      ->capture_default_str();
+  load_cmd->add_option("--connections", load.connections, "TCP connections the streams share")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  load_cmd
+      ->add_option("--churn", load.churn,
+                   "Share of stream lives cut short mid-request, then reconnected (0..1)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  load_cmd
+      ->add_option("--churn-mean-seconds", load.churn_mean_seconds,
+                   "Mean life of a churned stream (uniform in (0, 2x))")
+      ->check(CLI::Range(0.001, 86400.0))
+      ->capture_default_str();
+  load_cmd->add_option("--metrics", load.metrics,
+                       "The server's metrics endpoint HOST:PORT (numeric IPv4); empty: not read");
+  load_cmd->add_option("--sample-every", load.sample_every, "Seconds between metric samples")
+      ->check(CLI::Range(0.05, 3600.0))
+      ->capture_default_str();
+  load_cmd->add_option("--samples-csv", load.samples_csv, "Also write every sample to this CSV");
+  load_cmd
+      ->add_option("--settle-seconds", load.settle_seconds,
+                   "After the run, how long the server gets to free every env")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   if (channel_config.client_id.empty()) channel_config.client_id = lander::DefaultClientId();
   const auto channel = lander::CreateLanderChannel(channel_config);
@@ -146,6 +186,11 @@ int main(int argc, char** argv) {
   if (bench_cmd->parsed()) {
     bench.channel = channel_config;
     if (lander::Status s = lander::RunBench(bench, std::cout); !s.ok()) return Fail("bench", s);
+    return 0;
+  }
+  if (load_cmd->parsed()) {
+    load.channel = channel_config;
+    if (lander::Status s = lander::RunLoad(load, std::cout); !s.ok()) return Fail("load", s);
     return 0;
   }
   return 0;

@@ -1,8 +1,8 @@
 # lander_test_support: helpers every test suite may use to run a real lander-server on
 # ephemeral loopback ports (ServerProcess) and to read its Prometheus endpoint.
-add_library(lander_test_support STATIC server_process.cc metrics_scrape.cc)
+add_library(lander_test_support STATIC server_process.cc)
 target_include_directories(lander_test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(lander_test_support PUBLIC lander_sim)
+target_link_libraries(lander_test_support PUBLIC lander_sim lander_metrics_scrape)
 if(TARGET lander-server)
   target_compile_definitions(lander_test_support
     PRIVATE LANDER_SERVER_BINARY_PATH="$<TARGET_FILE:lander-server>")

@@ -1,6 +1,6 @@
 // Copyright 2026 The Lunar Lander Service Authors.
 
-#include "tests/support/metrics_scrape.h"
+#include "client/metrics_scrape.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -13,7 +13,7 @@
 #include <cstdlib>
 #include <cstring>
 
-namespace lander::testing {
+namespace lander {
 
 Status HttpGet(const std::string& address, const std::string& path, std::string* body) {
   const auto colon = address.rfind(':');
@@ -95,4 +95,4 @@ std::optional<double> FindSample(std::string_view exposition, std::string_view s
   return std::nullopt;
 }
 
-}  // namespace lander::testing
+}  // namespace lander
