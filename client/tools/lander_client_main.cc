@@ -125,13 +125,15 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
   load_cmd
-      ->add_option("--churn", load.churn,
-                   "Share of stream lives cut short mid-request, then reconnected (0..1)")
+      ->add_option(
+          "--churn", load.churn,
+          "Share of stream lives cut short mid-request (0..1); > 0: every life lasts a random "
+          "time, then the slot reconnects")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   load_cmd
       ->add_option("--churn-mean-seconds", load.churn_mean_seconds,
-                   "Mean life of a churned stream (uniform in (0, 2x))")
+                   "Mean life of a stream with churn (uniform in (0, 2x))")
       ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
   load_cmd->add_option("--metrics", load.metrics,

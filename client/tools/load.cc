@@ -117,12 +117,13 @@ struct Shared {
 class LoadStream final : public grpc::ClientBidiReactor<v1::SessionRequest, v1::SessionResponse> {
  public:
   LoadStream(Shared* shared, v1::LanderService::Stub* stub, int slot, bool first_life,
-             uint64_t seed, std::optional<Clock::time_point> cancel_at)
+             uint64_t seed, std::optional<Clock::time_point> life_end, bool abrupt)
       : shared_(shared),
         slot_(slot),
         first_life_(first_life),
         seed_(seed),
-        cancel_at_(cancel_at),
+        life_end_(life_end),
+        abrupt_(abrupt),
         actions_(seed, shared->options->envs, /*continuous=*/false) {
     stub->async()->Session(&context_, this);
   }
@@ -171,13 +172,14 @@ class LoadStream final : public grpc::ClientBidiReactor<v1::SessionRequest, v1::
       shared_->step_latency.Record(micros);
       shared_->env_steps.fetch_add(shared_->options->envs, std::memory_order_relaxed);
       const Clock::time_point now = Clock::now();
-      if (cancel_at_.has_value() && now >= *cancel_at_) {
+      const bool life_over = life_end_.has_value() && now >= *life_end_;
+      if (life_over && abrupt_) {
         SendStep();  // in flight when the call is cut: the server sees a mid-request end
         churned_ = true;
         context_.TryCancel();
         return;
       }
-      if (now >= shared_->deadline()) {
+      if (life_over || now >= shared_->deadline()) {
         v1::SessionRequest close;
         close.mutable_close()->set_vector_id(vector_id_);
         Send(std::move(close));
@@ -264,7 +266,8 @@ class LoadStream final : public grpc::ClientBidiReactor<v1::SessionRequest, v1::
   const int slot_;
   const bool first_life_;
   const uint64_t seed_;
-  const std::optional<Clock::time_point> cancel_at_;
+  const std::optional<Clock::time_point> life_end_;  // churn: this life ends here
+  const bool abrupt_;  // ... by cancelling the call mid-request (else by a clean close)
   ActionSource actions_;
   grpc::ClientContext context_;
   v1::SessionResponse response_;
@@ -362,21 +365,25 @@ class Driver {
 
   void StartSlot(int slot) {
     const uint64_t seed = 1 + static_cast<uint64_t>(slot) * 1000003u + generation_++;
-    std::optional<Clock::time_point> cancel_at;
+    // With churn every life has a random length; a `churn` share of them end abruptly.
+    std::optional<Clock::time_point> life_end;
+    bool abrupt = false;
     std::uniform_real_distribution<double> unit(0.0, 1.0);
-    if (options_.churn > 0 && unit(rng_) < options_.churn) {
-      cancel_at =
-          Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                             2.0 * options_.churn_mean_seconds * unit(rng_)));
+    if (options_.churn > 0) {
+      life_end = Clock::now() +
+                 std::chrono::duration_cast<Clock::duration>(
+                     std::chrono::duration<double>(2.0 * options_.churn_mean_seconds * unit(rng_)));
+      abrupt = unit(rng_) < options_.churn;
     }
     auto* stub = stubs_[slot % stubs_.size()].get();
     const bool first_life = slots_started_[slot]++ == 0;
-    slots_[slot] = std::make_unique<LoadStream>(shared_, stub, slot, first_life, seed, cancel_at);
+    slots_[slot] =
+        std::make_unique<LoadStream>(shared_, stub, slot, first_life, seed, life_end, abrupt);
     slots_[slot]->Start();
     ++live_;
   }
 
-  // A stream has finished: destroy it and, if it was churned and time remains, reconnect.
+  // A stream has finished: destroy it and, with churn and while time remains, reconnect.
   void OnFinished(int slot, bool reconnect) {
     slots_[slot].reset();
     --live_;
@@ -418,7 +425,7 @@ RunResult Drive(const LoadOptions& options, Shared* shared, Driver* driver,
       const int slot = shared->finished_slots.front();
       shared->finished_slots.pop_front();
       lock.unlock();
-      // Reconnect only what churn cut short; a stream that ended otherwise stays ended.
+      // With churn, every life that ends is followed by a new one while time remains.
       driver->OnFinished(slot, /*reconnect=*/options.churn > 0);
       lock.lock();
     }
@@ -476,8 +483,7 @@ Status ReportLoad(const LoadOptions& options, const Shared& shared, const RunRes
   const int64_t stream_errors =
       PrintCodes(out, "stream errors (churn's own cancels apart)", shared.stream_errors);
   out << "streams: " << shared.streams_started.load() << " started, " << shared.streams_clean.load()
-      << " closed cleanly, " << shared.churned.load()
-      << " cut short mid-request by churn (and reconnected while time remained)\n";
+      << " closed cleanly, " << shared.churned.load() << " cut short mid-request by churn\n";
   if (before) out << "server before: " << Describe(*before) << "\n";
   if (!run.samples.empty()) {
     const auto peak_envs =

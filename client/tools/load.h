@@ -2,9 +2,10 @@
 //
 // `lander-client load`: many concurrent Session streams against one lander-server. Each
 // stream makes its own vector (Make, Reset), steps it with random actions until the run's
-// time is up, closes it and ends the stream. With churn, some stream lives are instead cut
-// short at a random moment *with a step request in flight* (the call is cancelled, as when a
-// client process dies) and the slot reconnects with a new stream and a new vector.
+// time is up, closes it and ends the stream. With churn, every stream life instead lasts a
+// random time (uniform in (0, 2 x churn_mean_seconds)), after which the slot reconnects with a
+// new stream and a new vector; a `churn` share of the lives end abruptly *with a step request
+// in flight* (the call is cancelled, as when a client process dies), the others close cleanly.
 //
 // All streams are driven by gRPC's callback API from one process (no thread per stream), so
 // thousands of streams fit in a few threads; they are spread over `connections` channels.
