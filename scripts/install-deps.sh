@@ -16,6 +16,7 @@ BUILD_PKGS=(
 )
 TEST_PKGS=(
   prometheus python3 python3-grpcio python3-numpy curl
+  clang libclang-rt-14-dev  # the ASan+UBSan and TSan builds of scripts/test.sh
   docker.io docker-compose debootstrap
 )
 

@@ -106,7 +106,7 @@ if command -v gnuplot >/dev/null; then
 set terminal pngcairo size 800,400 font ",10"
 set output "$plot"
 set datafile separator ","
-set key top left
+set key bottom right box opaque
 set xlabel "seconds"
 set ylabel "server RSS (MiB)"
 set y2label "live envs / open fds"
@@ -115,9 +115,9 @@ set ytics nomirror
 set yrange [0:*]
 set y2range [0:*]
 set title "lander-server under load with churn: $sessions sessions x $envs envs, churn $churn, $minutes min"
-plot "$csv" every ::1 using 1:(\$2/1048576) with lines lw 2 title "RSS (MiB)", \
-     "$csv" every ::1 using 1:4 axes x1y2 with lines title "live envs", \
-     "$csv" every ::1 using 1:3 axes x1y2 with lines title "open fds"
+plot "$csv" every ::1 using 1:(\$2/1048576) with lines lw 2 lc rgb "#1f4e9c" title "RSS (MiB)", \
+     "$csv" every ::1 using 1:4 axes x1y2 with lines lc rgb "#2ca02c" title "live envs", \
+     "$csv" every ::1 using 1:3 axes x1y2 with lines lc rgb "#d62728" title "open fds"
 EOF
   echo "soak.sh: plot in $plot"
 fi

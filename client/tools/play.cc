@@ -57,7 +57,7 @@ class Recording {
   }
 
  private:
-  const render::RecordingPolicy policy_;
+  const render::RecordingPolicy policy_{};  // const: needs an initializer (clang insists)
   std::unique_ptr<render::GifRecorder> gif_;
   v1::RenderResponse response_;
   render::RgbFrame frame_;
