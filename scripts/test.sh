@@ -6,8 +6,8 @@
 #               stack with Prometheus). Extra arguments go to this ctest, e.g. `-L unit`.
 #   build-asan  clang, AddressSanitizer + UndefinedBehaviorSanitizer (+ LeakSanitizer): the unit
 #               and integration suites, and the fuzz smoke when the tree has fuzz targets.
-#   build-tsan  clang, ThreadSanitizer: the threaded suites only (worker pool, registry,
-#               sessions, server lifecycle, trainer recovery).
+#   build-tsan  clang, ThreadSanitizer: the threaded in-process suites (worker pool, vector
+#               envs, registry, trainer recovery).
 # Any sanitizer report, from a test binary or from a server/client/trainer process a test
 # started, fails the run: every report is fatal and is also written to a log folder that is
 # checked after each suite. LANDER_TEST_STAGES selects stages (default "release asan tsan").
@@ -85,10 +85,15 @@ asan_stage() {
   unset ASAN_OPTIONS UBSAN_OPTIONS LSAN_OPTIONS
 }
 
-# The threaded suites and the binaries they start.
-TSAN_TARGETS=(sim_tests server_unit_tests server_integration_tests trainer_unit_test
-              trainer_e2e_test lander-server lander-train)
-TSAN_TESTS='WorkerPoolTest\.|EnvRegistryTest\.|ServerLifecycleTest\.|WireContractTest\.(Session|Deep|Overlapping|OtherClients)|TrainTest\.Recovers|TrainerE2eTest\.(Recovers|EnvsSpread|CtrlC)'
+# The threaded suites that run in one process: the worker pool, vector envs on it, the
+# registry (reaper thread) and the trainer's recovery from env failures. The suites that go
+# through gRPC (sessions, server lifecycle, trainer e2e) are not run under TSan: Debian's gRPC
+# and Abseil are not built with it, so their locks are invisible to it and every handoff
+# between gRPC's threads is reported as a race (411 reports in a 10 s session load of a TSan
+# lander-server; see docs/robustness.md). Hiding those would take suppressions that match
+# every stack through gRPC, our own code included.
+TSAN_TARGETS=(sim_tests server_unit_tests trainer_unit_test)
+TSAN_TESTS='WorkerPoolTest\.|VectorEnvTest\.|EnvRegistryTest\.|TrainTest\.Recovers'
 
 tsan_stage() {
   local dir=$BUILD_DIR-tsan

@@ -6,8 +6,9 @@
 # workers, loopback) at 1,000 sessions x 1 env and at 100 sessions x 100 envs (10,000 live
 # envs), and the targets: 0 errors, server throughput at 1,000 sessions >= 0.8 x in-process,
 # 10,000 live envs <= 1.2 GiB RSS. Exits 1 if a target is missed.
-#   client/bench/load.sh [--build-dir build] [--seconds 20]
+#   client/bench/load.sh [--build-dir build] [--seconds 20]   (build dir relative to the repo)
 set -euo pipefail
+cd "$(dirname "$0")/../.."
 
 build_dir=build
 seconds=20
