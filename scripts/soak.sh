@@ -18,7 +18,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 build_dir=build minutes=10 sessions=200 envs=4 churn=0.5 churn_mean=3 sample_every=5
-warmup_minutes=2 out= plot=docs/images/soak_rss.png
+warmup_minutes=2 out='' plot=docs/images/soak_rss.png
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build-dir) build_dir=$2; shift 2 ;;
