@@ -71,14 +71,18 @@ asan_stage() {
   export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:strict_string_checks=1:check_initialization_order=1:detect_stack_use_after_return=1:log_path=$reports/asan"
   export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:log_path=$reports/ubsan"
   export LSAN_OPTIONS="suppressions=$ROOT/tests/sanitizers/lsan.supp"
+  # The reports are printed even when a test failed (a crashed server often fails one).
+  local rc=0
   ctest --test-dir "$dir" --output-on-failure --timeout 1800 -L 'unit|integration' \
-    -E "$SLOW_UNDER_SANITIZERS"
-  check_reports "$reports"
+    -E "$SLOW_UNDER_SANITIZERS" || rc=$?
+  check_reports "$reports" || rc=1
+  ((rc == 0)) || return "$rc"
   # The fuzz smoke (tests/fuzz, LANDER_BUILD_FUZZERS) shares this build; a tree without fuzz
   # targets has no tests with that label, which is not an error.
   if ctest --test-dir "$dir" -N -L fuzz | grep -q 'Total Tests: [1-9]'; then
-    ctest --test-dir "$dir" --output-on-failure -L fuzz
-    check_reports "$reports"
+    ctest --test-dir "$dir" --output-on-failure -L fuzz || rc=$?
+    check_reports "$reports" || rc=1
+    ((rc == 0)) || return "$rc"
   else
     echo "test.sh: no fuzz targets in this tree; fuzz smoke skipped"
   fi
@@ -102,8 +106,10 @@ tsan_stage() {
   local reports=$ROOT/$dir/sanitizer-reports
   rm -rf "$reports" && mkdir -p "$reports"
   export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$ROOT/tests/sanitizers/tsan.supp:log_path=$reports/tsan"
-  ctest --test-dir "$dir" --output-on-failure --timeout 1800 -R "$TSAN_TESTS"
-  check_reports "$reports"
+  local rc=0
+  ctest --test-dir "$dir" --output-on-failure --timeout 1800 -R "$TSAN_TESTS" || rc=$?
+  check_reports "$reports" || rc=1
+  ((rc == 0)) || return "$rc"
   unset TSAN_OPTIONS
 }
 
