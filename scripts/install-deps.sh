@@ -19,6 +19,7 @@ BUILD_PKGS=(
 TEST_PKGS=(
   prometheus prometheus-pushgateway python3 python3-grpcio python3-protobuf python3-numpy curl
   python3-venv python3-pip python3-setuptools
+  clang libclang-rt-14-dev  # the ASan+UBSan and TSan builds of scripts/test.sh
   docker.io docker-compose debootstrap
 )
 
