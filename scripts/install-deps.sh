@@ -18,7 +18,12 @@ BUILD_PKGS=(
 TEST_PKGS=(
   prometheus python3 python3-grpcio python3-numpy curl
   docker.io docker-compose debootstrap
+  python3-yaml
 )
+# kubectl renders docker/k8s in a test (`kubectl kustomize`, offline). Debian ships it as
+# kubernetes-client; a kubectl that is already installed (e.g. a cloud SDK's, which dpkg would
+# refuse to overwrite) serves as well.
+if ! command -v kubectl >/dev/null 2>&1; then TEST_PKGS+=(kubernetes-client); fi
 
 want=("${BUILD_PKGS[@]}")
 if [[ "${1:-}" != "--build-only" ]]; then want+=("${TEST_PKGS[@]}"); fi
