@@ -16,7 +16,7 @@ BUILD_PKGS=(
   libssl-dev openssl
 )
 TEST_PKGS=(
-  prometheus python3 python3-grpcio python3-numpy curl
+  prometheus prometheus-pushgateway python3 python3-grpcio python3-numpy curl
   docker.io docker-compose debootstrap
   python3-yaml
 )
