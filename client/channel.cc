@@ -88,22 +88,42 @@ std::shared_ptr<grpc::Channel> CreateLanderChannel(const ChannelConfig& config) 
   if (!metadata.empty()) {
     interceptors.push_back(std::make_unique<MetadataInterceptorFactory>(std::move(metadata)));
   }
+  if (config.security.tls && !config.tls_server_name.empty()) {
+    args.SetSslTargetNameOverride(config.tls_server_name);
+  }
   return grpc::experimental::CreateCustomChannelWithInterceptors(
       config.target, CredentialsFor(config.security), args, std::move(interceptors));
 }
 
-std::vector<std::string> SpreadTargets(const std::string& target, int count) {
-  std::vector<std::string> out(std::max(count, 0), target);
+namespace {
+
+// "dns:///host:port" or "host:port" split into host and port; false for any other target.
+bool SplitNameTarget(const std::string& target, std::string* host, std::string* port) {
   std::string name = target;
   if (name.rfind("dns:///", 0) == 0) {
     name = name.substr(7);
   } else if (name.find("://") != std::string::npos || name.rfind("unix:", 0) == 0 ||
              name.rfind("ipv4:", 0) == 0 || name.rfind("ipv6:", 0) == 0) {
-    return out;
+    return false;
   }
   const size_t colon = name.rfind(':');
-  if (colon == std::string::npos || name.front() == '[') return out;
-  const std::string host = name.substr(0, colon), port = name.substr(colon + 1);
+  if (colon == std::string::npos || colon == 0 || name.front() == '[') return false;
+  *host = name.substr(0, colon);
+  *port = name.substr(colon + 1);
+  return true;
+}
+
+}  // namespace
+
+std::string TargetHostName(const std::string& target) {
+  std::string host, port;
+  return SplitNameTarget(target, &host, &port) ? host : std::string();
+}
+
+std::vector<std::string> SpreadTargets(const std::string& target, int count) {
+  std::vector<std::string> out(std::max(count, 0), target);
+  std::string host, port;
+  if (!SplitNameTarget(target, &host, &port)) return out;
 
   addrinfo hints{};
   hints.ai_family = AF_INET;

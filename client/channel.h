@@ -56,6 +56,10 @@ struct ChannelConfig {
   // several sessions of one process use several server-side I/O threads.
   int connection_index = 0;
   ChannelSecurity security;
+  // With TLS: the name the server's certificate must carry. Empty: the target's host, as gRPC
+  // derives it. Needed for an address list from SpreadTargets, whose "host" is the list
+  // itself: give it TargetHostName() of the name that was spread.
+  std::string tls_server_name;
 };
 
 // Never fails: a bad target gives a channel whose calls fail with UNAVAILABLE.
@@ -70,6 +74,10 @@ std::shared_ptr<grpc::Channel> CreateLanderChannel(const ChannelConfig& config);
 // that replica is down. Other targets (unix:, ipv4:/ipv6: lists) and names that do not
 // resolve are returned unchanged, `count` times.
 std::vector<std::string> SpreadTargets(const std::string& target, int count);
+
+// The host a name target stands for ("dns:///host:port" or "host:port" -> "host"); empty for
+// other targets (unix:, ipv4:/ipv6: address lists, other schemes).
+std::string TargetHostName(const std::string& target);
 
 // "<hostname>-<pid>": distinct per process, stable for its life.
 std::string DefaultClientId();

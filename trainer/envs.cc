@@ -161,8 +161,10 @@ class RemoteEnvFactory final : public EnvFactory {
       channel_config.target = targets[k % servers][k / servers];
       // A target SpreadTargets left as it was (an address list, a unix socket) still gets
       // gRPC's round-robin when asked for; a rotated list wants pick_first.
-      channel_config.round_robin =
-          config_.round_robin && channel_config.target == config_.servers[k % servers];
+      const std::string& server = config_.servers[k % servers];
+      channel_config.round_robin = config_.round_robin && channel_config.target == server;
+      // A spread address list verifies TLS against the name it was resolved from.
+      if (channel_config.target != server) channel_config.tls_server_name = TargetHostName(server);
       channel_config.client_id = config_.client_id;
       channel_config.security = config_.security;
       channel_config.connection_index = k;

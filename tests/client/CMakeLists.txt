@@ -9,7 +9,8 @@ add_executable(client_tests remote_vector_env_test.cc cli_test.cc channel_test.c
 target_link_libraries(client_tests PRIVATE lander_client lander_test_support
                                            nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(client_tests
-  PRIVATE LANDER_CLIENT_BINARY="$<TARGET_FILE:lander-client>")
+  PRIVATE LANDER_CLIENT_BINARY="$<TARGET_FILE:lander-client>"
+          LANDER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(client_tests lander-client lander-server)
 gtest_discover_tests(client_tests PROPERTIES LABELS integration TIMEOUT 120)
 
