@@ -4,6 +4,8 @@
 #   docker build -f docker/Dockerfile --target server  -t lander-server  .
 #   docker build -f docker/Dockerfile --target trainer -t lander-trainer .
 #
+# The compose stack adds docker/pki/Dockerfile (its credentials), docker/prometheus/Dockerfile and
+# docker/pushgateway/Dockerfile.
 # Both final images are the same `runtime` stage (every binary, runtime libraries only, user
 # `lander`) with their own entrypoint and health check; the trainer adds gnuplot for its plots.
 # Shared layers are stored once.
@@ -77,15 +79,21 @@ LABEL org.lander.image=runtime \
       org.opencontainers.image.title="Lunar Lander service" \
       org.opencontainers.image.description="LunarLander-v3 over gRPC: lander-server, lander-client, lander-train, lander-sim"
 
-# ---- server: gRPC on 50051, Prometheus metrics on 9464 ------------------------------------------
+# ---- server: gRPC on 50051 (TLS + tokens), Prometheus metrics on 9464 -------------------------
+# The default command serves TLS with bearer tokens from the credentials docker/pki/stack-pki.sh
+# makes, mounted at /etc/lander/pki (compose.yaml mounts its `pki` volume there): without them it
+# stops with an error naming the missing file. A plaintext server must say so itself:
+#   docker run lander-server --listen=0.0.0.0:50051 --metrics=0.0.0.0:9464 --insecure
+# The health check (no token needed) verifies the server with /etc/lander/pki/ca.pem when that
+# file is there, and dials plaintext otherwise.
 FROM runtime AS server
 EXPOSE 50051 9464
 HEALTHCHECK --interval=5s --timeout=3s --start-period=5s --retries=3 \
-  CMD ["lander-client", "--server", "127.0.0.1:50051", "health"]
+  CMD ["sh", "-c", "ca=/etc/lander/pki/ca.pem; if [ -r $ca ]; then exec lander-client --server 127.0.0.1:50051 --tls-ca $ca health; else exec lander-client --server 127.0.0.1:50051 health; fi"]
 ENTRYPOINT ["tini", "--", "lander-server"]
-# A container must listen on 0.0.0.0 to be reachable; without TLS and tokens the server asks
-# for --insecure (docs/security.md: run with --tls-cert/--tls-key/--auth-tokens instead).
-CMD ["--listen", "0.0.0.0:50051", "--metrics", "0.0.0.0:9464", "--insecure"]
+CMD ["--listen", "0.0.0.0:50051", "--metrics", "0.0.0.0:9464", \
+     "--tls-cert", "/etc/lander/pki/server.pem", "--tls-key", "/etc/lander/pki/server.key", \
+     "--auth-tokens", "/etc/lander/pki/auth-tokens"]
 
 # ---- trainer: PPO against a server, Prometheus metrics on 9465 ----------------------------------
 # The only extra: gnuplot, which lander-train runs to draw training.png beside its CSV files.

@@ -25,3 +25,10 @@ scrape_configs:
   - job_name: prometheus
     static_configs:
       - targets: ["127.0.0.1:9090"]
+
+  # What batch jobs pushed (lander-train --pushgateway): their final values outlive them.
+  # honor_labels keeps the pushed job/instance labels instead of this scrape's own.
+  - job_name: pushgateway
+    honor_labels: true
+    static_configs:
+      - targets: ["pushgateway:9091"]

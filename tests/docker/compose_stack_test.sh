@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Containerised integration test of the deployment in docker/: builds the images from the working
-# tree, brings up docker/compose.yaml with three server replicas, Prometheus and the trainer, and
-# checks what a user of that stack relies on:
-#   1. every replica turns healthy through the gRPC health service (the image's HEALTHCHECK) and
-#      Prometheus finds all three by DNS service discovery;
+# tree, brings up docker/compose.yaml with three server replicas, Prometheus, the Pushgateway and
+# the trainer, and checks what a user of that stack relies on:
+#   1. the `pki` service makes the stack's throwaway CA, certificates and tokens and exits 0
+#      before the servers start; every replica turns healthy through the gRPC health service
+#      over TLS (the HEALTHCHECK) and Prometheus finds all three by DNS service discovery;
 #   2. lander-client, run from another container on the stack's network, plays 2 heuristic
-#      episodes against the server;
+#      episodes against the server over TLS with a token; without a token, or with a wrong one,
+#      it is refused UNAUTHENTICATED; in plaintext or trusting another CA it fails the handshake;
 #   3. the trainer's 4 session streams land on more than one replica (round-robin over
 #      dns:///server:50051);
 #   4. a replica holding sessions is stopped mid-run: the trainer re-makes its envs on the others
@@ -13,7 +15,10 @@
 #   5. the bounded run (2^20 env steps) ends by itself with exit 0 and leaves its
 #      checkpoint, CSV files and plot in the runs volume;
 #   6. Prometheus scraped the trainer's rewards, losses and counters and the replicas' step,
-#      episode and session metrics from their targets.
+#      episode and session metrics from their targets;
+#   7. the trainer's final mean return, pushed to the Pushgateway, is still in Prometheus (an
+#      instant query) after the trainer has exited, and equals the mean of the last 100 returns
+#      in its episodes.csv.
 # Everything is torn down on exit, failure and interruption included; on failure the stack's logs
 # are printed and kept in WORK_DIR.
 #
@@ -78,7 +83,7 @@ ensure_engine() {
 # Published ports are ephemeral (0) so that the test never collides with a stack a user runs.
 export LANDER_IMAGE_PREFIX=lander LANDER_TAG="$tag" LANDER_BIND=127.0.0.1
 export LANDER_SERVER_PORTS=0 LANDER_SERVER_METRICS_PORTS=0 LANDER_TRAINER_METRICS_PORT=0
-export LANDER_PROMETHEUS_PORT=0
+export LANDER_PROMETHEUS_PORT=0 LANDER_PUSHGATEWAY_PORT=0
 compose_cmd=(docker-compose --ansi never -f "$src/docker/compose.yaml" -p "$project")
 compose() { "${compose_cmd[@]}" "$@"; }
 
@@ -201,19 +206,27 @@ build build-stage -f "$ctx/docker/Dockerfile" --target build "${jobs_arg[@]}" -t
 build server -f "$ctx/docker/Dockerfile" --target server "${jobs_arg[@]}" -t "lander-server:$tag" "$ctx"
 build trainer -f "$ctx/docker/Dockerfile" --target trainer "${jobs_arg[@]}" -t "lander-trainer:$tag" "$ctx"
 build prometheus -f "$ctx/docker/prometheus/Dockerfile" -t "lander-prometheus:$tag" "$ctx/docker"
+build pushgateway -f "$ctx/docker/pushgateway/Dockerfile" -t "lander-pushgateway:$tag" "$ctx/docker/pushgateway"
+build pki -f "$ctx/docker/pki/Dockerfile" -t "lander-pki:$tag" "$ctx"
 rm -rf "$ctx"
 # Images of earlier runs that these builds superseded (untagged now): gigabytes after a few runs.
 docker image prune -f --filter label=org.lander.image >/dev/null || true
-for i in server trainer prometheus; do
+for i in server trainer prometheus pushgateway pki; do
   log "image lander-$i:$tag $(docker image inspect -f '{{.Size}}' "lander-$i:$tag" | awk '{printf "%.0f MB", $1 / 1e6}')"
 done
 compose config -q || die "docker/compose.yaml does not validate"
 
-# ---- 1. three healthy replicas and Prometheus ----------------------------------------------
+# ---- 1. the stack's credentials, three healthy replicas and Prometheus ---------------------
 stack_up=1
-log "starting 3 server replicas and Prometheus ($project)"
-timeout "$(clip 120)" "${compose_cmd[@]}" up -d --no-build --scale server=3 server prometheus ||
-  die "docker-compose up failed"
+log "starting pki, 3 server replicas, Prometheus and the Pushgateway ($project)"
+# `up` starts `pki` first (a dependency of `server`) and the servers only once it exited 0.
+timeout "$(clip 120)" "${compose_cmd[@]}" up -d --no-build --scale server=3 server prometheus \
+  pushgateway || die "docker-compose up failed"
+pki_c="$(compose ps -q pki)"
+[[ -n "$pki_c" ]] && container_exited "$pki_c" &&
+  [[ "$(docker inspect -f '{{.State.ExitCode}}' "$pki_c")" -eq 0 ]] ||
+  die "the pki service did not run to exit 0 before the servers: $(docker logs "$pki_c" 2>&1 | tail -5)"
+docker logs "$pki_c" 2>&1 | tail -n 1
 wait_until 90 "3 healthy server replicas (HEALTHCHECK: lander-client health)" all_servers_healthy 3
 prom_url="http://$(compose port prometheus 9090)"
 wait_until 60 "Prometheus ready at $prom_url" curl -sf --max-time 3 "$prom_url/-/ready" -o /dev/null
@@ -221,15 +234,47 @@ wait_until 60 "Prometheus to find the 3 replicas by DNS and scrape them" \
   prom_at_least 'count(up{job="lander-server"} == 1)' 3
 log "3 replicas healthy and scraped"
 
-# ---- 2. a client in another container ------------------------------------------------------
-log "lander-client play from a separate container on the stack's network"
+# ---- 2. a client in another container: TLS and a token, or refused ------------------------
+log "lander-client play from a separate container on the stack's network (TLS, client.token)"
 network="$(docker inspect -f '{{range $k, $v := .NetworkSettings.Networks}}{{$k}}{{end}}' \
   "$(containers_of server | head -n1)")"
-play_out="$(timeout "$(clip 120)" docker run --rm --network "$network" --entrypoint lander-client \
-  "lander-server:$tag" --server server:50051 play --policy heuristic --episodes 2 --seed 0 2>&1)" ||
-  die "lander-client play failed: $play_out"
+# client ARGS...: lander-client in a container on the stack's network with the pki volume
+# (read-only at /etc/lander/pki) and $work/other-ca (a CA of another PKI) at /other-ca.
+other_ca="$work/other-ca"
+rm -rf "$other_ca" && "$src/scripts/make-test-pki.sh" "$other_ca" server >/dev/null
+chmod 0644 "$other_ca/ca.pem"
+client() {
+  timeout "$(clip 120)" docker run --rm --network "$network" -v "${project}_pki:/etc/lander/pki:ro" \
+    -v "$other_ca/ca.pem:/other-ca/ca.pem:ro" -e LANDER_TOKEN --entrypoint lander-client \
+    "lander-server:$tag" --server server:50051 "$@" 2>&1
+}
+readonly ca=/etc/lander/pki/ca.pem
+play_out="$(client --tls-ca "$ca" --token-file /etc/lander/pki/client.token \
+  play --policy heuristic --episodes 2 --seed 0)" || die "lander-client play failed: $play_out"
 echo "$play_out"
 [[ "$(grep -c '^Test Episode' <<<"$play_out")" -eq 2 ]] || die "expected 2 episode lines from play"
+# refused WHAT PATTERN ARGS...: the client fails and its message matches PATTERN.
+refused() {
+  local what=$1 pattern=$2 out; shift 2
+  if out="$(client "$@")"; then die "$what was served: $out"; fi
+  grep -Eq "$pattern" <<<"$out" || die "$what failed, but not as expected ($pattern): $out"
+  log "ok: $what refused: $(grep -Em1 "$pattern" <<<"$out")"
+}
+refused "a client without a token" UNAUTHENTICATED --tls-ca "$ca" play --episodes 1
+wrong_token="wrong-$(openssl rand -hex 16)"
+LANDER_TOKEN=$wrong_token refused "a client with a wrong token" UNAUTHENTICATED \
+  --tls-ca "$ca" play --episodes 1
+LANDER_TOKEN=$(docker run --rm -v "${project}_pki:/pki:ro" --entrypoint cat "lander-server:$tag" \
+  /pki/client.token) || die "cannot read client.token from the pki volume"
+export LANDER_TOKEN
+refused "a plaintext client (no CA, with a token)" UNAVAILABLE play --episodes 1
+refused "a client trusting another CA (with a token)" UNAVAILABLE --tls-ca /other-ca/ca.pem \
+  play --episodes 1
+unset LANDER_TOKEN
+# Failed authentications are logged with the peer, never with the token.
+for c in $(containers_of server); do
+  ! docker logs "$c" 2>&1 | grep -qF "$wrong_token" || die "a replica logged the wrong token"
+done
 
 # ---- a bounded training run over 4 session streams ---------------------------------------
 # 2^20 env steps (1024 PPO updates of 16 envs x 64 steps at the trainer's defaults): long enough
@@ -338,5 +383,24 @@ expect "sum(max_over_time(lander_env_steps_total$s[1h]))" "$((train_steps / 2))"
 expect "sum(max_over_time(lander_episodes_total$s[1h]))" 100 "server episodes"
 expect "count(max_over_time(lander_env_steps_total$s[1h]) > 0)" 2 "replicas that stepped envs"
 expect "count(max_over_time(lander_sessions_live$s[1h]) > 0)" 2 "replicas that held sessions"
+
+# ---- 7. the final metrics outlive the trainer (Pushgateway) ---------------------------------
+# Its pull target is gone with the container, so Prometheus marks that series stale; what the
+# trainer pushed at the end (job="lander-train", kept by honor_labels) stays queryable.
+pulled='lander_trainer_episode_return_mean100{job="lander-trainer"}'
+pushed='lander_trainer_episode_return_mean100{job="lander-train"}'
+final_mean="$(docker run --rm -v "${project}_runs:/runs:ro" --entrypoint bash "lander-trainer:$tag" \
+  -c 'tail -n 1 /runs/compose/episodes.csv' | cut -d, -f5)"
+[[ -n "$final_mean" ]] || die "no final mean100 in the trainer's episodes.csv"
+pull_series_gone() { [[ -z "$(prom_value "$pulled")" ]]; }
+pushed_is_final() {
+  local v; v="$(prom_value "$pushed")" || return 1
+  [[ -n "$v" ]] && python3 -c "import sys; v, f = float('$v'), float('$final_mean')
+sys.exit(0 if abs(v - f) <= 1e-3 * max(1.0, abs(f)) else 1)"
+}
+wait_until 60 "the trainer's pulled series to go stale now that it has exited" pull_series_gone
+wait_until 60 "Prometheus to hold the final mean return ($final_mean, episodes.csv) from the Pushgateway" \
+  pushed_is_final
+log "ok: after the trainer exited, $pushed = $(prom_value "$pushed") (episodes.csv: $final_mean)"
 
 failed=0
