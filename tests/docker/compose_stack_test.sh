@@ -273,7 +273,7 @@ refused "a client trusting another CA (with a token)" UNAVAILABLE --tls-ca /othe
 unset LANDER_TOKEN
 # Failed authentications are logged with the peer, never with the token.
 for c in $(containers_of server); do
-  ! docker logs "$c" 2>&1 | grep -qF "$wrong_token" || die "a replica logged the wrong token"
+  if grep -qF "$wrong_token" <<<"$(docker logs "$c" 2>&1)"; then die "a replica logged the wrong token"; fi
 done
 
 # ---- a bounded training run over 4 session streams ---------------------------------------
@@ -389,9 +389,10 @@ expect "count(max_over_time(lander_sessions_live$s[1h]) > 0)" 2 "replicas that h
 # trainer pushed at the end (job="lander-train", kept by honor_labels) stays queryable.
 pulled='lander_trainer_episode_return_mean100{job="lander-trainer"}'
 pushed='lander_trainer_episode_return_mean100{job="lander-train"}'
-final_mean="$(docker run --rm -v "${project}_runs:/runs:ro" --entrypoint bash "lander-trainer:$tag" \
-  -c 'tail -n 1 /runs/compose/episodes.csv' | cut -d, -f5)"
-[[ -n "$final_mean" ]] || die "no final mean100 in the trainer's episodes.csv"
+final_row="$(docker run --rm -v "${project}_runs:/runs:ro" --entrypoint bash "lander-trainer:$tag" \
+  -c 'tail -n 1 /runs/compose/episodes.csv')" || die "cannot read the trainer's episodes.csv"
+final_mean="$(cut -d, -f5 <<<"$final_row")"
+[[ -n "$final_mean" ]] || die "no final mean100 in the trainer's episodes.csv ($final_row)"
 pull_series_gone() { [[ -z "$(prom_value "$pulled")" ]]; }
 pushed_is_final() {
   local v; v="$(prom_value "$pushed")" || return 1
