@@ -63,7 +63,8 @@ ENV DEBIAN_FRONTEND=noninteractive
 # ldd check below fails the build if one is missing). tini reaps and forwards signals as PID 1.
 RUN apt-get update -qq \
  && apt-get install -y -qq --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libprometheus-cpp-pull1.0 libprometheus-cpp-core1.0 \
+      libgrpc++1.51 libprotobuf32 libprometheus-cpp-pull1.0 libprometheus-cpp-push1.0 \
+      libprometheus-cpp-core1.0 \
       libbox2d2 libspdlog1.10 libfmt9 libcairo2 libgif7 tini \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/log/apt /var/log/dpkg.log
 RUN groupadd --system --gid 10001 lander \
