@@ -21,7 +21,12 @@ TEST_PKGS=(
   python3-venv python3-pip python3-setuptools
   clang libclang-rt-14-dev  # the ASan+UBSan and TSan builds of scripts/test.sh
   docker.io docker-compose debootstrap
+  python3-yaml
 )
+# kubectl renders docker/k8s in a test (`kubectl kustomize`, offline). Debian ships it as
+# kubernetes-client; a kubectl that is already installed (e.g. a cloud SDK's, which dpkg would
+# refuse to overwrite) serves as well.
+if ! command -v kubectl >/dev/null 2>&1; then TEST_PKGS+=(kubernetes-client); fi
 
 want=("${BUILD_PKGS[@]}")
 if [[ "${1:-}" != "--build-only" ]]; then want+=("${TEST_PKGS[@]}"); fi
