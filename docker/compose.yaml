@@ -15,7 +15,7 @@
 # /etc/lander/pki. Metrics endpoints are plaintext HTTP, bound to all addresses explicitly.
 # Every published port binds to ${LANDER_BIND} (127.0.0.1 unless set); a port variable of 0
 # publishes on an ephemeral port (`docker-compose port SERVICE PORT` tells which).
-# More in docs/docker.md and docs/docker-security.md.
+# More in docs/docker.md.
 version: "2.4"
 
 x-build: &build

@@ -11,7 +11,7 @@
 #   kubectl apply -k docker/k8s                             # or an overlay with namespace/images
 #
 # Rotation: run stack-pki.sh again and apply; the generated Secret names carry a hash of their
-# contents, so the Deployment and the Job roll to the new ones. More in docs/docker-security.md.
+# contents, so the Deployment and the Job roll to the new ones. More in docs/docker.md, "TLS and tokens in the stack and in Kubernetes".
 # Plain kustomize v2 fields only: Debian's kubectl 1.20 (kustomize v2.0.3) renders it as well as
 # newer ones do.
 apiVersion: kustomize.config.k8s.io/v1beta1
