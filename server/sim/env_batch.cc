@@ -52,10 +52,6 @@ Status EnvBatch::PrepareReset(const ResetArgs& args) {
                                    " envs: send one flag per env, or none to reset all");
   }
   reset_args_ = args;
-  if (!ever_reset_ && !reset_args_.seed.has_value() && reset_args_.seeds.empty()) {
-    reset_args_.seed = spec_.seed;
-  }
-  ever_reset_ = true;
   return Status::Ok();
 }
 
@@ -65,6 +61,11 @@ void EnvBatch::ResetRange(int begin, int end, VectorStep* out) {
       std::optional<uint64_t> seed;
       if (reset_args_.seed.has_value()) seed = *reset_args_.seed + static_cast<uint64_t>(i);
       if (!reset_args_.seeds.empty()) seed = reset_args_.seeds[i];
+      // The spec's seed belongs to each env's own first reset, which need not be the
+      // vector's first one: a masked reset may leave some envs for later.
+      if (!seed.has_value() && !envs_[i]->has_reset() && spec_.seed.has_value()) {
+        seed = *spec_.seed + static_cast<uint64_t>(i);
+      }
       last_obs_[i] = envs_[i]->Reset(seed);
       needs_reset_[i] = 0;
       episode_return_[i] = 0.0;

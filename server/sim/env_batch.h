@@ -64,7 +64,6 @@ class EnvBatch {
   std::vector<double> episode_return_;
   std::vector<int> episode_length_;
   std::vector<Observation> last_obs_;
-  bool ever_reset_ = false;
 
   // The request being executed (set by Prepare*).
   ResetArgs reset_args_;

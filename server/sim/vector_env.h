@@ -39,7 +39,8 @@ struct VectorEnvSpec {
   EnvOptions options;
   int num_envs = 1;
   AutoresetMode autoreset = AutoresetMode::kNextStep;
-  // Seed of the first reset when that reset carries none (env i gets seed + i).
+  // Seed of each env's first reset when that reset carries none (env i gets seed + i), also
+  // when a masked reset leaves env i to a later one.
   std::optional<uint64_t> seed;
 };
 

@@ -62,6 +62,23 @@ TEST(VectorEnvTest, SpecSeedSeedsTheFirstUnseededReset) {
   EXPECT_EQ(Row(out.observations, 1), single.Reset(41));
 }
 
+// Found by fuzz_vector_env: a first reset whose mask left env 1 out used up the spec's seed,
+// so env 1's own first reset drew OS entropy and two identical vectors diverged.
+TEST(VectorEnvTest, SpecSeedSeedsEachEnvsFirstResetEvenAfterAMaskedOne) {
+  VectorEnvSpec spec;
+  spec.num_envs = 2;
+  spec.seed = 40;
+  std::unique_ptr<LocalVectorEnv> vec;
+  ASSERT_TRUE(LocalVectorEnv::Create(spec, nullptr, &vec).ok());
+  VectorStep out;
+  ResetArgs only_env_0;
+  only_env_0.mask = {1, 0};
+  ASSERT_TRUE(vec->Reset(only_env_0, &out).ok());
+  ASSERT_TRUE(vec->Reset({}, &out).ok());  // env 1's first reset, env 0's second
+  LunarLander single(EnvOptions{});
+  EXPECT_EQ(Row(out.observations, 1), single.Reset(41));
+}
+
 // Steps env 0 of a vector with main-engine-off actions until it crashes, returning the step
 // results in order; the vector's other envs idle.
 TEST(VectorEnvTest, NextStepModeResetsOnTheFollowingStep) {
