@@ -22,13 +22,15 @@ Status ValidateOptions(const EnvOptions& options) {
                                    " is out of range: it must lie strictly between -12 and 0 "
                                    "(Gymnasium's default is -10)");
   }
-  if (!std::isfinite(options.wind_power)) {
-    return Status::InvalidArgument(
-        "wind_power must be a finite number (default 15, advised 0..20)");
+  // Gymnasium only warns outside the advised ranges; we accept far more, but not forces so
+  // large that the physics overflows to infinite observations (found by fuzz_vector_env).
+  if (!(std::fabs(options.wind_power) <= kMaxWindPower)) {  // also refuses NaN
+    return Status::InvalidArgument("wind_power = " + Num(options.wind_power) +
+                                   " must be a number in -1000..1000 (default 15, advised 0..20)");
   }
-  if (!std::isfinite(options.turbulence_power)) {
-    return Status::InvalidArgument(
-        "turbulence_power must be a finite number (default 1.5, advised 0..2)");
+  if (!(std::fabs(options.turbulence_power) <= kMaxTurbulencePower)) {
+    return Status::InvalidArgument("turbulence_power = " + Num(options.turbulence_power) +
+                                   " must be a number in -1000..1000 (default 1.5, advised 0..2)");
   }
   if (options.max_episode_steps < 1) {
     return Status::InvalidArgument(

@@ -20,11 +20,15 @@ struct EnvOptions {
   bool continuous = false;
   double gravity = -10.0;  // must lie strictly inside (-12, 0)
   bool enable_wind = false;
-  double wind_power = 15.0;       // Gymnasium only warns outside [0, 20]; we require finite
-  double turbulence_power = 1.5;  // Gymnasium only warns outside [0, 2]; we require finite
+  double wind_power = 15.0;       // Gymnasium only warns outside [0, 20]; we require |x| <= 1000
+  double turbulence_power = 1.5;  // Gymnasium only warns outside [0, 2]; we require |x| <= 1000
   int max_episode_steps = 1000;   // TimeLimit; must be >= 1
   bool render = false;            // simulate engine particles for frames (decoration only)
 };
+
+// Largest |wind_power| and |turbulence_power| accepted (Gymnasium advises 0..20 and 0..2).
+inline constexpr double kMaxWindPower = 1000.0;
+inline constexpr double kMaxTurbulencePower = 1000.0;
 
 // OK, or INVALID_ARGUMENT naming the field, the value and the accepted range.
 Status ValidateOptions(const EnvOptions& options);

@@ -92,6 +92,15 @@ TEST(EnvOptionsTest, PowersMustBeFiniteAndLimitPositive) {
   o.wind_power = 40.0;
   o.turbulence_power = -1.0;
   EXPECT_TRUE(ValidateOptions(o).ok());
+  // ... but not forces that overflow the physics (fuzz_vector_env: turbulence -6.9e307 gave
+  // infinite observations).
+  o.turbulence_power = -6.9e307;
+  EXPECT_EQ(ValidateOptions(o).code(), StatusCode::kInvalidArgument);
+  o.turbulence_power = 1.5;
+  o.wind_power = 1001.0;
+  EXPECT_EQ(ValidateOptions(o).code(), StatusCode::kInvalidArgument);
+  o.wind_power = -1000.0;
+  EXPECT_TRUE(ValidateOptions(o).ok());
   std::unique_ptr<LunarLander> env;
   o.gravity = 3.0;
   EXPECT_EQ(LunarLander::Create(o, &env).code(), StatusCode::kInvalidArgument);
