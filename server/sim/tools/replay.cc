@@ -5,8 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <utility>
 
 #include "server/sim/lunar_lander.h"
 
@@ -16,8 +19,21 @@ namespace {
 using nlohmann::json;
 
 // The recorder wrote floats with Python's repr as strings, so strtod round-trips them exactly.
+// A malformed file throws (json::exception, or std::logic_error from stod); ReplayReferenceFile
+// turns that into DATA_LOSS naming the line.
 double Num(const json& v) {
   return v.is_string() ? std::stod(v.get<std::string>()) : v.get<double>();
+}
+
+// Integers must be JSON integers in range: converting an arbitrary double to an integer type
+// is undefined behaviour.
+template <typename Int>
+Int Integer(const json& v, const char* what) {
+  if (v.is_number_unsigned() && std::in_range<Int>(v.get<uint64_t>())) return v.get<Int>();
+  if (v.is_number_integer() && !v.is_number_unsigned() && std::in_range<Int>(v.get<int64_t>())) {
+    return v.get<Int>();
+  }
+  throw std::invalid_argument(std::string(what) + " is not an integer in range");
 }
 
 EnvOptions ParseOptions(const json& o) {
@@ -33,7 +49,7 @@ EnvOptions ParseOptions(const json& o) {
 double ObsDiff(const Observation& ours, const json& ref) {
   double d = 0.0;
   for (int k = 0; k < kObservationSize; ++k) {
-    d = std::max(d, std::fabs(static_cast<double>(ours[k]) - Num(ref[k])));
+    d = std::max(d, std::fabs(static_cast<double>(ours[k]) - Num(ref.at(k))));
   }
   return d;
 }
@@ -42,7 +58,7 @@ EpisodeReplay ReplayEpisode(LunarLander& env, const json& episode, std::optional
   EpisodeReplay r;
   const Observation first = env.Reset(seed);
 
-  const json& terrain = episode["terrain_y"];
+  const json& terrain = episode.at("terrain_y");
   r.terrain_match = terrain.size() == env.terrain_y().size();
   for (size_t i = 0; i < terrain.size() && i < env.terrain_y().size(); ++i) {
     r.terrain_max_diff =
@@ -50,33 +66,34 @@ EpisodeReplay ReplayEpisode(LunarLander& env, const json& episode, std::optional
   }
   r.terrain_match = r.terrain_match && r.terrain_max_diff <= 1e-9;
   if (episode.contains("wind_idx_after_reset")) {
-    r.wind_match = env.wind_idx() == episode["wind_idx_after_reset"].get<int64_t>() &&
-                   env.torque_idx() == episode["torque_idx_after_reset"].get<int64_t>();
+    r.wind_match =
+        env.wind_idx() == Integer<int64_t>(episode.at("wind_idx_after_reset"), "wind_idx") &&
+        env.torque_idx() == Integer<int64_t>(episode.at("torque_idx_after_reset"), "torque_idx");
   }
-  r.reset_obs_diff = ObsDiff(first, episode["reset_obs"]);
-  r.ref_return = Num(episode["return"]);
+  r.reset_obs_diff = ObsDiff(first, episode.at("reset_obs"));
+  r.ref_return = Num(episode.at("return"));
 
-  const json& steps = episode["steps"];
+  const json& steps = episode.at("steps");
   r.steps = static_cast<int>(steps.size());
   r.ref_end_step = r.steps;
   if (!steps.empty()) {
-    r.ref_terminated = steps.back()["term"].get<bool>();
-    r.ref_truncated = steps.back()["trunc"].get<bool>();
+    r.ref_terminated = steps.back().at("term").get<bool>();
+    r.ref_truncated = steps.back().at("trunc").get<bool>();
   }
   // Every recorded action is replayed, also past our own end, so the RNG stream stays in step
   // with the reference for the unseeded episode that follows.
   for (int t = 0; t < r.steps; ++t) {
-    const json& s = steps[t];
+    const json& s = steps.at(t);
     StepResult out;
     Status status = env.options().continuous
-                        ? env.StepContinuous(Num(s["a"][0]), Num(s["a"][1]), &out)
-                        : env.StepDiscrete(s["a"].get<int>(), &out);
+                        ? env.StepContinuous(Num(s.at("a").at(0)), Num(s.at("a").at(1)), &out)
+                        : env.StepDiscrete(Integer<int>(s.at("a"), "a discrete action"), &out);
     if (!status.ok()) break;
-    const double d = ObsDiff(out.observation, s["obs"]);
+    const double d = ObsDiff(out.observation, s.at("obs"));
     const int step = t + 1;
     if (step <= 10) {
       r.max_obs_diff_10 = std::max(r.max_obs_diff_10, d);
-      r.max_reward_diff_10 = std::max(r.max_reward_diff_10, std::fabs(out.reward - Num(s["r"])));
+      r.max_reward_diff_10 = std::max(r.max_reward_diff_10, std::fabs(out.reward - Num(s.at("r"))));
     }
     if (step <= 50) r.max_obs_diff_50 = std::max(r.max_obs_diff_50, d);
     r.max_obs_diff_all = std::max(r.max_obs_diff_all, d);
@@ -95,6 +112,27 @@ EpisodeReplay ReplayEpisode(LunarLander& env, const json& episode, std::optional
   return r;
 }
 
+// Replays one line of the file (a case). Throws on a malformed case; see Num.
+Status ReplayCase(const json& c, CaseReplay* result) {
+  result->options = ParseOptions(c.value("options", json::object()));
+  const uint64_t seed = Integer<uint64_t>(c.at("seed"), "seed");
+  std::unique_ptr<LunarLander> env;
+  LANDER_RETURN_IF_ERROR(LunarLander::Create(result->options, &env));  // validates the options
+  result->label = "seed " + std::to_string(seed) + " " + c.value("policy", std::string("?")) +
+                  (result->options.continuous ? " continuous" : " discrete");
+  if (result->options.enable_wind) result->label += " wind";
+  if (result->options.gravity != -10.0) {
+    result->label += " gravity " + std::to_string(static_cast<int>(result->options.gravity));
+  }
+  bool first = true;
+  for (const json& episode : c.at("episodes")) {
+    result->episodes.push_back(
+        ReplayEpisode(*env, episode, first ? std::optional<uint64_t>(seed) : std::nullopt));
+    first = false;
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status ReplayReferenceFile(const std::string& path, std::vector<CaseReplay>* out) {
@@ -106,26 +144,17 @@ Status ReplayReferenceFile(const std::string& path, std::vector<CaseReplay>* out
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty()) continue;
-    json c = json::parse(line, nullptr, /*allow_exceptions=*/false);
-    if (c.is_discarded() || !c.contains("episodes")) {
-      return Status::DataLoss(path + ":" + std::to_string(line_no) + " is not a reference case");
+    const std::string where = path + ":" + std::to_string(line_no);
+    const json c = json::parse(line, nullptr, /*allow_exceptions=*/false);
+    if (c.is_discarded() || !c.is_object() || !c.contains("episodes")) {
+      return Status::DataLoss(where + " is not a reference case");
     }
     CaseReplay result;
-    result.options = ParseOptions(c.value("options", json::object()));
-    const uint64_t seed = c["seed"].get<uint64_t>();
-    result.label = "seed " + std::to_string(seed) + " " + c.value("policy", std::string("?")) +
-                   (result.options.continuous ? " continuous" : " discrete");
-    if (result.options.enable_wind) result.label += " wind";
-    if (result.options.gravity != -10.0) {
-      result.label += " gravity " + std::to_string(static_cast<int>(result.options.gravity));
-    }
-    std::unique_ptr<LunarLander> env;
-    LANDER_RETURN_IF_ERROR(LunarLander::Create(result.options, &env));
-    bool first = true;
-    for (const json& episode : c["episodes"]) {
-      result.episodes.push_back(
-          ReplayEpisode(*env, episode, first ? std::optional<uint64_t>(seed) : std::nullopt));
-      first = false;
+    try {
+      const Status status = ReplayCase(c, &result);
+      if (!status.ok()) return Status(status.code(), where + ": " + status.message());
+    } catch (const std::exception& e) {  // json::exception, or stod's logic_error
+      return Status::DataLoss(where + " is not a well-formed reference case: " + e.what());
     }
     out->push_back(std::move(result));
   }
