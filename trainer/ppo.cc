@@ -3,6 +3,7 @@
 #include "trainer/ppo.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <numeric>
 
 #include "trainer/nn/distributions.h"
@@ -18,9 +19,17 @@ Status ValidatePpoConfig(const PpoConfig& c) {
   auto bad = [](const std::string& what) {
     return Status::InvalidArgument("fast preset: " + what);
   };
-  if (c.num_envs < 1) return bad("envs must be >= 1");
-  if (c.rollout_steps < 1) return bad("rollout steps must be >= 1");
-  if (c.epochs < 1) return bad("epochs must be >= 1");
+  // The upper bounds keep settings read from a checkpoint (which anyone can hand us) from
+  // overflowing the rollout's size or allocating without bound; lander-train's flags have the
+  // same ranges.
+  if (c.num_envs < 1 || c.num_envs > 100000) return bad("envs must be in 1..100000");
+  if (c.rollout_steps < 1 || c.rollout_steps > 100000) {
+    return bad("rollout steps must be in 1..100000");
+  }
+  if (int64_t{c.num_envs} * c.rollout_steps > 10000000) {
+    return bad("envs x rollout steps must be at most 10000000");
+  }
+  if (c.epochs < 1 || c.epochs > 1000) return bad("epochs must be in 1..1000");
   if (c.minibatches < 1 || (c.num_envs * c.rollout_steps) % c.minibatches != 0) {
     return bad("envs x rollout steps (" + std::to_string(c.num_envs * c.rollout_steps) +
                ") must be a multiple of the number of minibatches (" +
@@ -36,8 +45,9 @@ Status ValidatePpoConfig(const PpoConfig& c) {
   if (c.activation != "tanh" && c.activation != "relu") {
     return bad("activation must be tanh or relu, not '" + c.activation + "'");
   }
+  if (c.hidden.size() > 16) return bad("at most 16 hidden layers");
   for (int h : c.hidden) {
-    if (h < 1) return bad("hidden widths must be >= 1");
+    if (h < 1 || h > 4096) return bad("hidden widths must be in 1..4096");
   }
   return Status::Ok();
 }
