@@ -6,6 +6,7 @@ option(LANDER_BUILD_TESTS "Build the GoogleTest suites and register them with CT
 option(LANDER_BUILD_BENCHMARKS "Build the benchmark programs" ON)
 option(LANDER_ENABLE_SANITIZERS "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(LANDER_ENABLE_TSAN "Build with ThreadSanitizer (exclusive with LANDER_ENABLE_SANITIZERS)" OFF)
+option(LANDER_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang only; ASan+UBSan)" OFF)
 # x86-64-v3 (AVX2 + FMA) runs on any machine of the last decade and is what the Docker images
 # use; "native" is for local benchmarking only (a native binary may die with SIGILL elsewhere).
 set(LANDER_ARCH "x86-64-v3" CACHE STRING "Value of -march (empty for the compiler default)")
@@ -32,6 +33,21 @@ elseif(LANDER_ENABLE_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
+# Fuzzing: everything is instrumented for coverage (fuzzer-no-link) and built under ASan+UBSan;
+# only the fuzz executables link libFuzzer itself (-fsanitize=fuzzer, in tests/fuzz).
+if(LANDER_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR
+      "LANDER_BUILD_FUZZERS needs clang (libFuzzer), but the C++ compiler is "
+      "${CMAKE_CXX_COMPILER_ID}. Configure a fresh build folder with -DCMAKE_CXX_COMPILER=clang++ "
+      "(Debian: apt-get install clang libclang-rt-14-dev).")
+  elseif(LANDER_ENABLE_TSAN)
+    message(FATAL_ERROR "LANDER_BUILD_FUZZERS uses ASan+UBSan and cannot be combined with LANDER_ENABLE_TSAN")
+  endif()
+  add_compile_options(-fsanitize=address,undefined -fsanitize=fuzzer-no-link -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # ---- Dependencies (all Debian bookworm packages; see scripts/install-deps.sh) --------------
 find_package(Threads REQUIRED)  # before gRPC: its config links Threads::Threads without finding it
@@ -46,8 +62,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_package(GIF REQUIRED)
 
-if(LANDER_BUILD_TESTS)
+if(LANDER_BUILD_TESTS OR LANDER_BUILD_FUZZERS)
   enable_testing()
+endif()
+if(LANDER_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
 endif()
@@ -61,5 +79,7 @@ foreach(part proto server client trainer)
   endif()
 endforeach()
 if(LANDER_BUILD_TESTS)
-  add_subdirectory(tests)
+  add_subdirectory(tests)  # tests/fuzz among them when LANDER_BUILD_FUZZERS is on
+elseif(LANDER_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -13,6 +13,7 @@ BUILD_PKGS=(
   libgtest-dev libgmock-dev
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libcairo2-dev libgif-dev gnuplot-nox
+  clang libclang-rt-14-dev  # the libFuzzer targets (LANDER_BUILD_FUZZERS, scripts/fuzz.sh)
 )
 TEST_PKGS=(
   prometheus python3 python3-grpcio python3-numpy curl
