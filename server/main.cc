@@ -27,6 +27,7 @@
 #include "server/request_runner.h"
 #include "server/server_config.h"
 #include "server/server_metrics.h"
+#include "server/sim/cli_checks.h"
 #include "server/sim/worker_pool.h"
 
 namespace {
@@ -138,32 +139,34 @@ int main(int argc, char** argv) {
   CLI::App app{"lander-server: Gymnasium's LunarLander-v3 as a gRPC service (lander.v1)"};
   app.set_version_flag("--version", std::string(lander::server::kServerVersion));
   app.add_option("--listen", flags.listen, "gRPC listen address host:port (port 0: any free port)")
+      ->check(lander::cli::ListenAddress())
       ->capture_default_str();
   app.add_option("--metrics", flags.metrics,
                  "Prometheus endpoint host:port, serving /metrics (empty string: disabled)")
+      ->check(lander::cli::ListenAddress(/*allow_empty=*/true))
       ->capture_default_str();
   app.add_option("--workers", flags.workers, "Physics worker threads (0: one per core)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(lander::cli::Between(0, 1024))
       ->capture_default_str();
   app.add_option("--max-envs", flags.limits.max_envs_total, "Most envs on the server in total")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 1000000))
       ->capture_default_str();
   app.add_option("--max-envs-per-client", flags.limits.max_envs_per_client,
                  "Most envs one client id may hold (0: no per-client quota)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(lander::cli::Between(0, 1000000))
       ->capture_default_str();
   app.add_option("--max-batch", flags.limits.max_envs_per_vector,
                  "Most envs in one vector (num_envs of one Make)")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 1000000))
       ->capture_default_str();
   app.add_option("--lease-timeout", flags.limits.lease_timeout_seconds,
                  "Seconds of idleness after which a vector made by unary Make is reclaimed "
                  "(0: never)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(lander::cli::Between(0.0, 31536000.0))
       ->capture_default_str();
   app.add_option("--grace-period", flags.grace_period_seconds,
                  "Seconds in-flight calls get to finish after SIGTERM/SIGINT")
-      ->check(CLI::NonNegativeNumber)
+      ->check(lander::cli::Between(0.0, 3600.0))
       ->capture_default_str();
   app.add_option("--log-level", flags.log_level, "Log level on stderr")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))

@@ -16,6 +16,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "server/sim/cli_checks.h"
 #include "trainer/evaluate.h"
 #include "trainer/train.h"
 
@@ -50,14 +51,16 @@ struct EnvSourceFlags {
     app->add_option("--server", servers,
                     "lander-server address (host:port, dns:///name:port, unix:///path); repeat "
                     "for several servers")
+        ->check(lander::cli::GrpcTarget())
         ->default_str("127.0.0.1:50051");
     app->add_option("--streams", streams,
                     "session streams to spread the envs over (0 = one per --server)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(lander::cli::Between(0, 10000));
     app->add_flag("--round-robin", round_robin,
                   "spread the streams of each --server over every address its name resolves to");
     app->add_flag("--local", local, "simulate in-process instead of using a server");
-    app->add_option("--local-threads", local_threads, "threads for --local (0 = one per core)");
+    app->add_option("--local-threads", local_threads, "threads for --local (0 = one per core)")
+        ->check(lander::cli::Between(0, 1024));
   }
 
   std::unique_ptr<EnvFactory> Make() const {
@@ -217,85 +220,128 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({kPresetFast, kPresetArticle}))
       ->capture_default_str();
   train->add_option("--envs", options.fast.num_envs, "envs stepped together (fast preset)")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 100000))
       ->capture_default_str();
   train->add_option("--seed", options.seed, "seed of the networks, sampling and env i (seed + i)")
       ->capture_default_str();
-  train->add_option(
-      "--steps", options.max_env_steps,
-      "budget in env steps, all envs (default: fast 1000000, article none; 0 = none)");
-  train->add_option("--episodes", options.max_episodes,
-                    "budget in episodes (default: fast none, article 3000; 0 = none)");
+  train
+      ->add_option("--steps", options.max_env_steps,
+                   "budget in env steps, all envs (default: fast 1000000, article none; 0 = none)")
+      ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
+  train
+      ->add_option("--episodes", options.max_episodes,
+                   "budget in episodes (default: fast none, article 3000; 0 = none)")
+      ->check(lander::cli::Between<int64_t>(0, 1000000000000));
   train
       ->add_flag("--stop-when-solved,!--no-stop-when-solved", options.stop_when_solved,
                  "stop once the mean of the last 100 returns reaches --solved-threshold")
       ->capture_default_str();
   train->add_option("--solved-threshold", options.solved_threshold, "the solve rule's mean return")
+      ->check(lander::cli::Between(-1000.0, 1000.0))
       ->capture_default_str();
-  train->add_option("--select-steps", options.select_steps,
-                    "env steps trained after the solve, validating the policy and keeping the "
-                    "best in best.bin (default: fast 98304, article 0; 0 = stop at the solve)");
+  train
+      ->add_option("--select-steps", options.select_steps,
+                   "env steps trained after the solve, validating the policy and keeping the "
+                   "best in best.bin (default: fast 98304, article 0; 0 = stop at the solve)")
+      ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
   train->add_option("--validate-every", options.validate_every, "updates between validations")
+      ->check(lander::cli::Between(1, 1000000))
       ->capture_default_str();
   train
       ->add_option("--validate-episodes", options.validate_episodes,
                    "deterministic episodes (envs) per validation")
+      ->check(lander::cli::Between(1, 1024))
       ->capture_default_str();
   train->add_flag("--continuous", options.env.continuous,
                   "LunarLanderContinuous-v3 (2 throttles; fast preset)");
-  train->add_option("--gravity", options.env.gravity, "in (-12, 0)")->capture_default_str();
-  train->add_flag("--wind", options.env.enable_wind, "enable wind and turbulence");
-  train->add_option("--wind-power", options.env.wind_power)->capture_default_str();
-  train->add_option("--turbulence-power", options.env.turbulence_power)->capture_default_str();
-  train->add_option("--max-episode-steps", options.env.max_episode_steps, "the time limit")
+  train->add_option("--gravity", options.env.gravity, "in (-12, 0)")
+      ->check(lander::cli::Between(-12.0, 0.0))
       ->capture_default_str();
-  train->add_option("--output", options.output_dir,
-                    "folder for checkpoint.bin, episodes.csv, updates.csv, training.png "
-                    "(default runs/<preset>-seed<seed>)");
+  train->add_flag("--wind", options.env.enable_wind, "enable wind and turbulence");
+  train->add_option("--wind-power", options.env.wind_power)
+      ->check(lander::cli::Between(-lander::kMaxWindPower, lander::kMaxWindPower))
+      ->capture_default_str();
+  train->add_option("--turbulence-power", options.env.turbulence_power)
+      ->check(lander::cli::Between(-lander::kMaxTurbulencePower, lander::kMaxTurbulencePower))
+      ->capture_default_str();
+  train->add_option("--max-episode-steps", options.env.max_episode_steps, "the time limit")
+      ->check(lander::cli::Between(1, 10000000))
+      ->capture_default_str();
+  train
+      ->add_option("--output", options.output_dir,
+                   "folder for checkpoint.bin, episodes.csv, updates.csv, training.png "
+                   "(default runs/<preset>-seed<seed>)")
+      ->check(lander::cli::OutputDirectory());
   train
       ->add_option("--metrics", metrics_address,
                    "Prometheus endpoint host:port (port 0 picks one; 'off' disables)")
+      ->check(CLI::IsMember({"off"}) | lander::cli::ListenAddress())
       ->capture_default_str();
   train
       ->add_option("--resume", options.resume_from,
                    "continue from this checkpoint (settings come from it); without a value, "
                    "from <output>/checkpoint.bin")
+      ->check(CLI::ExistingFile)
       ->expected(0, 1);
   train
       ->add_option("--checkpoint-every", options.checkpoint_every,
                    "updates between checkpoints (0 = only at the end)")
+      ->check(lander::cli::Between(0, 1000000))
       ->capture_default_str();
-  train->add_option("--log-every", options.log_every,
-                    "episodes between 'Epoch:' lines (default: article 10, fast 100; 0 = none)");
+  train
+      ->add_option("--log-every", options.log_every,
+                   "episodes between 'Epoch:' lines (default: article 10, fast 100; 0 = none)")
+      ->check(lander::cli::Between(0, 1000000000));
   train
       ->add_option("--progress-every", options.progress_every_seconds,
                    "seconds between progress lines")
+      ->check(lander::cli::Between(0.0, 86400.0))
       ->capture_default_str();
   train
       ->add_option("--retry-timeout", options.retry_timeout_seconds,
                    "seconds to keep re-making envs after the server went away")
+      ->check(lander::cli::Between(0.0, 604800.0))
       ->capture_default_str();
   train->add_flag("--no-plot", no_plot, "skip the gnuplot PNG");
   // Fast-preset hyperparameters.
   PpoConfig& f = options.fast;
-  train->add_option("--lr", f.learning_rate, "learning rate (fast)")->capture_default_str();
+  train->add_option("--lr", f.learning_rate, "learning rate (fast)")
+      ->check(lander::cli::Between(1e-9, 1.0))
+      ->capture_default_str();
   train
       ->add_flag("--anneal-lr,!--no-anneal-lr", anneal,
                  "anneal the learning rate linearly to 0 over the budget (fast)")
       ->capture_default_str();
   train->add_option("--rollout-steps", f.rollout_steps, "steps per env per update (fast)")
+      ->check(lander::cli::Between(1, 100000))
       ->capture_default_str();
-  train->add_option("--epochs", f.epochs, "passes over each rollout (fast)")->capture_default_str();
+  train->add_option("--epochs", f.epochs, "passes over each rollout (fast)")
+      ->check(lander::cli::Between(1, 1000))
+      ->capture_default_str();
   train->add_option("--minibatches", f.minibatches, "minibatches per epoch (fast)")
+      ->check(lander::cli::Between(1, 1000000))
       ->capture_default_str();
-  train->add_option("--gamma", f.gamma, "discount (fast)")->capture_default_str();
-  train->add_option("--gae-lambda", f.gae_lambda, "GAE lambda (fast)")->capture_default_str();
-  train->add_option("--clip", f.clip, "PPO clip range (fast)")->capture_default_str();
-  train->add_option("--ent-coef", f.entropy_coef, "entropy bonus (fast)")->capture_default_str();
-  train->add_option("--vf-coef", f.value_coef, "value loss weight (fast)")->capture_default_str();
+  train->add_option("--gamma", f.gamma, "discount (fast)")
+      ->check(lander::cli::Between(1e-9, 1.0))
+      ->capture_default_str();
+  train->add_option("--gae-lambda", f.gae_lambda, "GAE lambda (fast)")
+      ->check(lander::cli::Between(0.0, 1.0))
+      ->capture_default_str();
+  train->add_option("--clip", f.clip, "PPO clip range (fast)")
+      ->check(lander::cli::Between(1e-9, 10.0))
+      ->capture_default_str();
+  train->add_option("--ent-coef", f.entropy_coef, "entropy bonus (fast)")
+      ->check(lander::cli::Between(0.0, 10.0))
+      ->capture_default_str();
+  train->add_option("--vf-coef", f.value_coef, "value loss weight (fast)")
+      ->check(lander::cli::Between(0.0, 100.0))
+      ->capture_default_str();
   train->add_option("--max-grad-norm", f.max_grad_norm, "global gradient-norm clip (fast)")
+      ->check(lander::cli::Between(1e-9, 1e6))
       ->capture_default_str();
-  train->add_option("--adam-eps", f.adam_eps, "Adam epsilon (fast)")->capture_default_str();
+  train->add_option("--adam-eps", f.adam_eps, "Adam epsilon (fast)")
+      ->check(lander::cli::Between(1e-20, 1.0))
+      ->capture_default_str();
   train
       ->add_flag("--adv-norm,!--no-adv-norm", normalize_advantages,
                  "normalise advantages per minibatch (fast)")
@@ -309,6 +355,7 @@ int main(int argc, char** argv) {
                  "normalise observations by their running mean and std (fast)")
       ->capture_default_str();
   train->add_option("--hidden", hidden, "hidden layer widths, comma-separated (fast)")
+      ->check(lander::cli::ListOf(lander::cli::Between(1, 4096), 16))
       ->capture_default_str();
   train->add_option("--activation", f.activation, "hidden activation, tanh or relu (fast)")
       ->check(CLI::IsMember({"tanh", "relu"}))
@@ -316,6 +363,7 @@ int main(int argc, char** argv) {
   train
       ->add_option("--init-log-std", f.initial_log_std,
                    "initial log-std of the Gaussian policy (fast, --continuous)")
+      ->check(lander::cli::Between(-20.0, 2.0))
       ->capture_default_str();
 
   // ---- eval ----
@@ -323,16 +371,19 @@ int main(int argc, char** argv) {
   EvalOptions eval_options;
   EnvSourceFlags eval_source;
   eval_source.Add(eval);
-  eval->add_option("--checkpoint", eval_options.checkpoint, "checkpoint file")->required();
+  eval->add_option("--checkpoint", eval_options.checkpoint, "checkpoint file")
+      ->check(CLI::ExistingFile)
+      ->required();
   eval->add_option("--episodes", eval_options.episodes, "test episodes")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 1000000))
       ->capture_default_str();
   eval->add_flag("--deterministic", eval_options.deterministic,
                  "take the most likely action instead of sampling");
   eval->add_option("--seed", eval_options.seed, "env and sampling seed")->capture_default_str();
   eval->add_option("--record", eval_options.record,
                    "write an animated GIF of the first 3 episodes to this file (every second "
-                   "frame, real time)");
+                   "frame, real time)")
+      ->check(lander::cli::OutputFile());
 
   CLI11_PARSE(app, argc, argv);
 

@@ -16,6 +16,7 @@
 #include "client/lander_client.h"
 #include "client/tools/bench.h"
 #include "client/tools/play.h"
+#include "server/sim/cli_checks.h"
 
 namespace {
 
@@ -33,16 +34,21 @@ int main(int argc, char** argv) {
   app.add_option("--server", channel_config.target,
                  "gRPC target: HOST:PORT, dns:///NAME:PORT (with --round-robin for replicas), "
                  "unix:///PATH")
+      ->check(lander::cli::GrpcTarget())
       ->capture_default_str();
   app.add_option("--client-id", channel_config.client_id,
-                 "Sent as x-lander-client-id (quotas, vector ownership); default HOSTNAME-PID");
+                 "Sent as x-lander-client-id (quotas, vector ownership); default HOSTNAME-PID")
+      ->check(lander::cli::MetadataValue());
   app.add_flag("--round-robin", channel_config.round_robin,
                "Spread sessions over every address the target resolves to");
   app.add_option("--keepalive-ms", channel_config.keepalive_ms,
                  "HTTP/2 keepalive ping interval; 0 = off")
+      ->check(lander::cli::Between(0, 86400000))
       ->capture_default_str();
   int timeout_ms = 10000;
-  app.add_option("--timeout-ms", timeout_ms, "Deadline of each unary call")->capture_default_str();
+  app.add_option("--timeout-ms", timeout_ms, "Deadline of each unary call")
+      ->check(lander::cli::Between(1, 86400000))
+      ->capture_default_str();
 
   CLI::App* spec_cmd = app.add_subcommand("spec", "Print the server's Spec as JSON");
 
@@ -53,6 +59,7 @@ int main(int argc, char** argv) {
   health_cmd->add_option("--service", health_service,
                          "Service to ask about; empty = the server as a whole");
   health_cmd->add_option("--timeout-ms", health_timeout_ms, "Deadline of the check")
+      ->check(lander::cli::Between(1, 86400000))
       ->capture_default_str();
 
   CLI::App* play_cmd =
@@ -63,48 +70,53 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"heuristic", "random"}))
       ->capture_default_str();
   play_cmd->add_option("--episodes", play.episodes, "Episodes to play")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 1000000))
       ->capture_default_str();
   play_cmd->add_flag("--continuous", play.continuous, "LunarLanderContinuous-v3");
   play_cmd->add_flag("--wind", play.wind, "enable_wind=True (default wind and turbulence)");
   play_cmd->add_option("--seed", play_seed,
                        "Episode k (from 0) is reset with seed S + k; default: fresh entropy");
-  play_cmd->add_option("--record", play.record,
-                       "Write an animated GIF of the first 3 episodes to this file (every "
-                       "second frame, real time; the server draws them)");
+  play_cmd
+      ->add_option("--record", play.record,
+                   "Write an animated GIF of the first 3 episodes to this file (every "
+                   "second frame, real time; the server draws them)")
+      ->check(lander::cli::OutputFile());
 
   CLI::App* bench_cmd = app.add_subcommand(
       "bench", "Round trips and env steps per second, remote vs in-process, as a table");
   lander::BenchOptions bench;
   bench_cmd->add_option("--seconds", bench.seconds, "Measured time per column of a table cell")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(0.001, 3600.0))
       ->capture_default_str();
   bench_cmd
       ->add_option("--rounds", bench.rounds,
                    "Columns of a cell are measured in turns, this many slices each")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 1000))
       ->capture_default_str();
   bench_cmd->add_option("--warmup-seconds", bench.warmup_seconds, "Unmeasured time per cell")
-      ->check(CLI::NonNegativeNumber)
+      ->check(lander::cli::Between(0.0, 3600.0))
       ->capture_default_str();
   bench_cmd
       ->add_option("--workers", bench.workers,
                    "In-process physics threads; match the server's --workers (0 = cores)")
+      ->check(lander::cli::Between(0, 1024))
       ->capture_default_str();
   bench_cmd->add_option("--batches", bench.batches, "Envs per vector, one row each")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 100000))
       ->capture_default_str();
   bench_cmd->add_option("--sessions", bench.sessions, "Concurrent sessions, one row group each")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 10000))
       ->capture_default_str();
   bench_cmd
       ->add_option("--pipeline", bench.pipeline,
                    "Steps in flight per session for the pipelined column (<= 1: no column)")
+      ->check(lander::cli::Between(0, 1024))
       ->capture_default_str();
   bench_cmd->add_flag("--continuous", bench.continuous, "Step continuous envs");
-  bench_cmd->add_option("--json", bench.json_path, "Also write the figures to this file");
+  bench_cmd->add_option("--json", bench.json_path, "Also write the figures to this file")
+      ->check(lander::cli::OutputFile());
 
   CLI11_PARSE(app, argc, argv);
   if (channel_config.client_id.empty()) channel_config.client_id = lander::DefaultClientId();

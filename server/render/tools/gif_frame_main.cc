@@ -12,14 +12,16 @@
 
 #include "server/render/gif_recorder.h"
 #include "server/render/png_codec.h"
+#include "server/sim/cli_checks.h"
 
 int main(int argc, char** argv) {
   CLI::App app("Writes one frame of an animated GIF (as a browser shows it) as a PNG");
   std::string gif_path, png_path;
   std::optional<int> index;
-  app.add_option("gif", gif_path, "The recording")->required();
-  app.add_option("png", png_path, "The PNG to write")->required();
-  app.add_option("--frame", index, "Frame index from 0; default: the last frame");
+  app.add_option("gif", gif_path, "The recording")->check(CLI::ExistingFile)->required();
+  app.add_option("png", png_path, "The PNG to write")->check(lander::cli::OutputFile())->required();
+  app.add_option("--frame", index, "Frame index from 0; default: the last frame")
+      ->check(lander::cli::Between(0, 100000000));
   CLI11_PARSE(app, argc, argv);
 
   std::vector<lander::render::RgbFrame> frames;

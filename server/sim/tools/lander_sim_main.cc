@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include "server/sim/cli_checks.h"
 #include "server/sim/tools/heuristic_eval.h"
 #include "server/sim/tools/replay.h"
 #include "server/sim/tools/sim_bench.h"
@@ -120,10 +121,11 @@ int Replay(const std::string& path, bool as_json) {
 int Heuristic(const std::string& seeds, bool continuous, bool wind, double gravity, int threads,
               bool as_json) {
   uint64_t begin = 0, end = 0;
-  if (std::sscanf(seeds.c_str(), "%lu:%lu", &begin, &end) != 2 || end <= begin) {
+  if (std::sscanf(seeds.c_str(), "%lu:%lu", &begin, &end) != 2 || end <= begin ||
+      end - begin > 10000000) {
     std::fprintf(stderr,
-                 "lander-sim heuristic: --seeds wants A:B with A < B (B exclusive), "
-                 "e.g. 1000:2000\n");
+                 "lander-sim heuristic: --seeds wants A:B with A < B (B exclusive) and at "
+                 "most 10000000 seeds, e.g. 1000:2000\n");
     return 2;
   }
   EnvOptions options;
@@ -183,7 +185,9 @@ int main(int argc, char** argv) {
   std::string reference;
   bool json = false;
   auto* replay = app.add_subcommand("replay", "Replay Gymnasium-recorded episodes and compare");
-  replay->add_option("--reference", reference, "JSONL file of recorded episodes")->required();
+  replay->add_option("--reference", reference, "JSONL file of recorded episodes")
+      ->check(CLI::ExistingFile)
+      ->required();
   replay->add_flag("--json", json, "Print JSON instead of a table");
 
   std::string seeds = "1000:2000";
@@ -195,14 +199,22 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   heuristic->add_flag("--continuous", continuous, "LunarLanderContinuous-v3");
   heuristic->add_flag("--wind", wind, "enable_wind (wind_power 15, turbulence_power 1.5)");
-  heuristic->add_option("--gravity", gravity, "Gravity, in (-12, 0)")->capture_default_str();
-  heuristic->add_option("--threads", threads, "Worker threads")->capture_default_str();
+  heuristic->add_option("--gravity", gravity, "Gravity, in (-12, 0)")
+      ->check(lander::cli::Between(-12.0, 0.0))
+      ->capture_default_str();
+  heuristic->add_option("--threads", threads, "Worker threads")
+      ->check(lander::cli::Between(1, 1024))
+      ->capture_default_str();
   heuristic->add_flag("--json", json, "Print JSON instead of text");
 
   double seconds = 3.0;
   auto* bench = app.add_subcommand("bench", "In-process steps per second");
-  bench->add_option("--seconds", seconds, "Seconds per measurement")->capture_default_str();
-  bench->add_option("--threads", threads, "Threads for (c)")->capture_default_str();
+  bench->add_option("--seconds", seconds, "Seconds per measurement")
+      ->check(lander::cli::Between(0.01, 3600.0))
+      ->capture_default_str();
+  bench->add_option("--threads", threads, "Threads for (c)")
+      ->check(lander::cli::Between(1, 1024))
+      ->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
   if (*replay) return lander::Replay(reference, json);
