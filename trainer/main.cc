@@ -223,6 +223,7 @@ int main(int argc, char** argv) {
       ->check(lander::cli::Between(1, 100000))
       ->capture_default_str();
   train->add_option("--seed", options.seed, "seed of the networks, sampling and env i (seed + i)")
+      ->check(lander::cli::Unsigned())
       ->capture_default_str();
   train
       ->add_option("--steps", options.max_env_steps,
@@ -379,7 +380,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   eval->add_flag("--deterministic", eval_options.deterministic,
                  "take the most likely action instead of sampling");
-  eval->add_option("--seed", eval_options.seed, "env and sampling seed")->capture_default_str();
+  eval->add_option("--seed", eval_options.seed, "env and sampling seed")
+      ->check(lander::cli::Unsigned())
+      ->capture_default_str();
   eval->add_option("--record", eval_options.record,
                    "write an animated GIF of the first 3 episodes to this file (every second "
                    "frame, real time)")

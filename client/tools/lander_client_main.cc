@@ -74,8 +74,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   play_cmd->add_flag("--continuous", play.continuous, "LunarLanderContinuous-v3");
   play_cmd->add_flag("--wind", play.wind, "enable_wind=True (default wind and turbulence)");
-  play_cmd->add_option("--seed", play_seed,
-                       "Episode k (from 0) is reset with seed S + k; default: fresh entropy");
+  play_cmd
+      ->add_option("--seed", play_seed,
+                   "Episode k (from 0) is reset with seed S + k; default: fresh entropy")
+      ->check(lander::cli::Unsigned());
   play_cmd
       ->add_option("--record", play.record,
                    "Write an animated GIF of the first 3 episodes to this file (every "

@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -120,6 +121,19 @@ CLI::Validator Between(T low, T high) {
         return "";
       },
       "in " + range, "range " + range);
+}
+
+// A whole number >= 0 for an unsigned option (seeds): CLI11 itself reads "-1" as 2^64 - 1.
+inline CLI::Validator Unsigned() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        uint64_t x = 0;
+        if (value.starts_with('-') || !CLI::detail::lexical_cast(value, x)) {
+          return "'" + value + "' is not a whole number in 0..18446744073709551615";
+        }
+        return "";
+      },
+      "UINT", "unsigned");
 }
 
 // A value gRPC can carry as metadata (e.g. a client id): 1..128 printable ASCII characters.
