@@ -4,6 +4,8 @@
 
 #include <sstream>
 
+#include "server/sim/cli_checks.h"
+
 namespace lander::trainer {
 namespace {
 
@@ -48,20 +50,26 @@ CLI::Option* FastPpoFlags::Bind(CLI::App* app, const std::string& names, T PpoCo
 }
 
 void FastPpoFlags::Add(CLI::App* app) {
-  Bind(app, "--envs", &PpoConfig::num_envs, "envs stepped together")->check(CLI::PositiveNumber);
-  Bind(app, "--lr", &PpoConfig::learning_rate, "learning rate");
+  Bind(app, "--envs", &PpoConfig::num_envs, "envs stepped together")
+      ->check(cli::Between(1, 100000));
+  Bind(app, "--lr", &PpoConfig::learning_rate, "learning rate")->check(cli::Between(1e-9, 1.0));
   Bind(app, "--anneal-lr,!--no-anneal-lr", &PpoConfig::anneal_learning_rate,
        "anneal the learning rate linearly to 0 over the budget");
-  Bind(app, "--rollout-steps", &PpoConfig::rollout_steps, "steps per env per update");
-  Bind(app, "--epochs", &PpoConfig::epochs, "passes over each rollout");
-  Bind(app, "--minibatches", &PpoConfig::minibatches, "minibatches per epoch");
-  Bind(app, "--gamma", &PpoConfig::gamma, "discount");
-  Bind(app, "--gae-lambda", &PpoConfig::gae_lambda, "GAE lambda");
-  Bind(app, "--clip", &PpoConfig::clip, "PPO clip range");
-  Bind(app, "--ent-coef", &PpoConfig::entropy_coef, "entropy bonus");
-  Bind(app, "--vf-coef", &PpoConfig::value_coef, "value loss weight");
-  Bind(app, "--max-grad-norm", &PpoConfig::max_grad_norm, "global gradient-norm clip");
-  Bind(app, "--adam-eps", &PpoConfig::adam_eps, "Adam epsilon");
+  Bind(app, "--rollout-steps", &PpoConfig::rollout_steps, "steps per env per update")
+      ->check(cli::Between(1, 100000));
+  Bind(app, "--epochs", &PpoConfig::epochs, "passes over each rollout")
+      ->check(cli::Between(1, 1000));
+  Bind(app, "--minibatches", &PpoConfig::minibatches, "minibatches per epoch")
+      ->check(cli::Between(1, 1000000));
+  Bind(app, "--gamma", &PpoConfig::gamma, "discount")->check(cli::Between(1e-9, 1.0));
+  Bind(app, "--gae-lambda", &PpoConfig::gae_lambda, "GAE lambda")->check(cli::Between(0.0, 1.0));
+  Bind(app, "--clip", &PpoConfig::clip, "PPO clip range")->check(cli::Between(1e-9, 10.0));
+  Bind(app, "--ent-coef", &PpoConfig::entropy_coef, "entropy bonus")->check(cli::Between(0.0, 10.0));
+  Bind(app, "--vf-coef", &PpoConfig::value_coef, "value loss weight")
+      ->check(cli::Between(0.0, 100.0));
+  Bind(app, "--max-grad-norm", &PpoConfig::max_grad_norm, "global gradient-norm clip")
+      ->check(cli::Between(1e-9, 1e6));
+  Bind(app, "--adam-eps", &PpoConfig::adam_eps, "Adam epsilon")->check(cli::Between(1e-20, 1.0));
   Bind(app, "--adv-norm,!--no-adv-norm", &PpoConfig::normalize_advantages,
        "normalise advantages per minibatch");
   Bind(app, "--reward-norm,!--no-reward-norm", &PpoConfig::normalize_rewards,
@@ -70,11 +78,13 @@ void FastPpoFlags::Add(CLI::App* app) {
        "normalise observations by their running mean and std");
   hidden_option_ = app->add_option(
       "--hidden", hidden_,
-      "hidden layer widths, comma-separated (fast)" + DefaultsNote(&PpoConfig::hidden));
+      "hidden layer widths, comma-separated (fast)" + DefaultsNote(&PpoConfig::hidden))
+      ->check(cli::ListOf(cli::Between(1, 4096), 16));
   Bind(app, "--activation", &PpoConfig::activation, "hidden activation, tanh or relu")
       ->check(CLI::IsMember({"tanh", "relu"}));
   Bind(app, "--init-log-std", &PpoConfig::initial_log_std,
-       "initial log-std of the Gaussian policy (--continuous)");
+       "initial log-std of the Gaussian policy (--continuous)")
+      ->check(cli::Between(-20.0, 2.0));
   Bind(app, "--squash", &PpoConfig::squash,
        "how a Gaussian sample becomes an action in [-1, 1]: clip (log-probabilities of the "
        "sample) or tanh (with its log-determinant) (--continuous)")
