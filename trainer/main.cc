@@ -222,9 +222,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   train->add_option("--solved-threshold", options.solved_threshold, "the solve rule's mean return")
       ->capture_default_str();
-  train->add_option("--select-steps", options.select_steps,
-                    "env steps trained after the solve, validating the policy and keeping the "
-                    "best in best.bin (default: fast 98304, article 0; 0 = stop at the solve)");
+  train->add_option(
+      "--select-steps", options.select_steps,
+      "env steps trained after the solve, validating the policy and keeping the "
+      "best in best.bin (default: fast 98304, fast --continuous 294912, article 0; 0 = "
+      "stop at the solve)");
   train->add_option("--validate-every", options.validate_every, "updates between validations")
       ->capture_default_str();
   train

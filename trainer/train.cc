@@ -108,6 +108,12 @@ Status SettingsFromCheckpoint(const Checkpoint& checkpoint, TrainOptions* option
   return Status::Ok();
 }
 
+int64_t SelectSteps(const TrainOptions& options) {
+  if (options.select_steps >= 0) return options.select_steps;
+  if (options.preset == kPresetArticle) return 0;
+  return options.env.continuous ? kFastSelectStepsContinuous : kFastSelectSteps;
+}
+
 Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* metrics,
              const std::atomic<bool>* stop, TrainResult* result) {
   *result = TrainResult();
@@ -128,8 +134,7 @@ Status Train(const TrainOptions& requested, EnvFactory* envs, TrainerMetrics* me
   const int64_t max_steps = o.max_env_steps >= 0 ? o.max_env_steps : (article ? 0 : 1000000);
   const int64_t max_episodes = o.max_episodes >= 0 ? o.max_episodes : (article ? 3000 : 0);
   const int log_every = o.log_every >= 0 ? o.log_every : (article ? 10 : 100);
-  const int64_t select_steps =
-      o.select_steps >= 0 ? o.select_steps : (article ? 0 : kFastSelectSteps);
+  const int64_t select_steps = SelectSteps(o);
 
   std::unique_ptr<Algorithm> algorithm = MakeAlgorithm(o);
   if (!o.resume_from.empty()) {

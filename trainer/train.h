@@ -46,6 +46,9 @@ inline constexpr char kBestCheckpointFileName[] = "best.bin";
 // The fast preset's selection phase (96 updates of 16 x 64 steps); chosen by measurement, see
 // README.md, "Selecting the policy".
 inline constexpr int64_t kFastSelectSteps = 98304;
+// The continuous lander's (288 updates): its validated policy still improves well past 96
+// updates after the solve; chosen by measurement, see docs/trainer-continuous.md.
+inline constexpr int64_t kFastSelectStepsContinuous = 294912;
 
 struct TrainOptions {
   std::string preset = kPresetFast;
@@ -62,9 +65,8 @@ struct TrainOptions {
   bool stop_when_solved = true;
   double solved_threshold = kRewardThreshold;
   // Env steps trained after the solve while validating (see the top of this file); < 0 takes
-  // the preset's default (fast: kFastSelectSteps; article: 0, it stops where the article
-  // does); 0 = no validation, stop at the solve. Without stop_when_solved, validation runs
-  // from the solve to the end of the budget.
+  // the default of the preset and variant (SelectSteps); 0 = no validation, stop at the solve.
+  // Without stop_when_solved, validation runs from the solve to the end of the budget.
   int64_t select_steps = -1;
   int validate_every = 5;      // updates between validations
   int validate_episodes = 32;  // envs (one episode each) per validation
@@ -99,6 +101,11 @@ struct TrainResult {
   std::string best_path;        // best.bin, empty unless a validation wrote it
   History history;
 };
+
+// The selection phase's length for `options`: select_steps if >= 0, else the default of the
+// preset and variant (fast: kFastSelectSteps, with env.continuous kFastSelectStepsContinuous;
+// article: 0, it stops where the article does).
+int64_t SelectSteps(const TrainOptions& options);
 
 // INVALID_ARGUMENT for bad options. Env errors that cannot be retried, or that outlast the
 // retry timeout, are returned after a checkpoint has been saved.

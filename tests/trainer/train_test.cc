@@ -244,6 +244,30 @@ TEST_F(TrainTest, StopRequestSavesACheckpointAndReturnsInterrupted) {
   EXPECT_EQ(c.header["counters"]["updates"], 3);
 }
 
+// --select-steps unset (-1) takes the default of the preset and variant; any value given,
+// 0 included, overrides it for either variant.
+TEST(SelectStepsTest, DefaultFollowsTheVariantAndTheFlagOverridesIt) {
+  TrainOptions o;
+  EXPECT_EQ(SelectSteps(o), kFastSelectSteps);
+  EXPECT_EQ(kFastSelectSteps, 98304);
+  o.env.continuous = true;
+  EXPECT_EQ(SelectSteps(o), kFastSelectStepsContinuous);
+  EXPECT_NE(kFastSelectStepsContinuous, kFastSelectSteps);
+  for (const bool continuous : {false, true}) {
+    o.env.continuous = continuous;
+    for (const int64_t given :
+         {int64_t{0}, int64_t{1000}, kFastSelectSteps, kFastSelectStepsContinuous}) {
+      o.select_steps = given;
+      EXPECT_EQ(SelectSteps(o), given) << continuous << " " << given;
+    }
+  }
+  TrainOptions article;
+  article.preset = kPresetArticle;
+  EXPECT_EQ(SelectSteps(article), 0);
+  article.select_steps = 500;
+  EXPECT_EQ(SelectSteps(article), 500);
+}
+
 TEST_F(TrainTest, StopsWhenSolved) {
   // A scripted env that pays 250 per episode: solved as soon as 100 episodes are in.
   testing::ScriptedEnvFactory generous(
