@@ -275,7 +275,8 @@ int main(int argc, char** argv) {
   train
       ->add_option("--select-steps", options.select_steps,
                    "env steps trained after the solve, validating the policy and keeping the "
-                   "best in best.bin (default: fast 98304, article 0; 0 = stop at the solve)")
+                   "best in best.bin (default: fast 98304, fast --continuous 294912, article 0; "
+                   "0 = stop at the solve)")
       ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
   train->add_option("--validate-every", options.validate_every, "updates between validations")
       ->check(lander::cli::Between(1, 1000000))

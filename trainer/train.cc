@@ -109,6 +109,12 @@ Status SettingsFromCheckpoint(const Checkpoint& checkpoint, TrainOptions* option
   return Status::Ok();
 }
 
+int64_t SelectSteps(const TrainOptions& options) {
+  if (options.select_steps >= 0) return options.select_steps;
+  if (options.preset == kPresetArticle) return 0;
+  return options.env.continuous ? kFastSelectStepsContinuous : kFastSelectSteps;
+}
+
 namespace {
 
 // One call of Train: the state its phases share, and one method per phase. The loop (Run)
@@ -214,7 +220,7 @@ Status TrainingRun::Prepare() {
   max_steps_ = o_.max_env_steps >= 0 ? o_.max_env_steps : (article_ ? 0 : 1000000);
   max_episodes_ = o_.max_episodes >= 0 ? o_.max_episodes : (article_ ? 3000 : 0);
   log_every_ = o_.log_every >= 0 ? o_.log_every : (article_ ? 10 : 100);
-  select_steps_ = o_.select_steps >= 0 ? o_.select_steps : (article_ ? 0 : kFastSelectSteps);
+  select_steps_ = SelectSteps(o_);
 
   algorithm_ = MakeAlgorithm(o_);
   if (!o_.resume_from.empty()) LANDER_RETURN_IF_ERROR(RestoreFrom(resumed));
