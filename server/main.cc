@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
   app.add_option("--worker-nice", flags.worker_nice,
                  "Lower the physics threads' priority by this nice increment, so the threads "
                  "that receive requests preempt them (0: same priority)")
-      ->check(CLI::Range(0, 19))
+      ->check(lander::cli::Between(0, 19))
       ->capture_default_str();
   app.add_option("--max-envs", flags.limits.max_envs_total, "Most envs on the server in total")
       ->check(lander::cli::Between(1, 1000000))
@@ -199,12 +199,12 @@ int main(int argc, char** argv) {
   app.add_option("--max-envs-per-task", flags.scheduling.max_envs_per_task,
                  "Batches are split into worker tasks of at most this many envs, which other "
                  "clients' tasks interleave with (0: one task per worker)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(lander::cli::Between(0, 1000000))
       ->capture_default_str();
   app.add_option("--inline-max-envs", flags.scheduling.inline_max_envs,
                  "Reset/Step of at most this many envs run on the gRPC thread that received "
                  "them instead of a worker (0: never)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(lander::cli::Between(0, 1000000))
       ->capture_default_str();
   app.add_option("--lease-timeout", flags.limits.lease_timeout_seconds,
                  "Seconds of idleness after which a vector made by unary Make is reclaimed "

@@ -56,7 +56,9 @@ Status SetUpSecurity(const std::string& listen, const SecurityFlags& flags,
   out->credentials = MakeServerCredentials(flags.tls);
   if (tokens) {
     std::vector<TokenEntry> entries;
-    LANDER_RETURN_IF_ERROR(Authenticator::ReadTokenFile(flags.auth_tokens, &entries));
+    if (const Status s = Authenticator::ReadTokenFile(flags.auth_tokens, &entries); !s.ok()) {
+      return Status::InvalidArgument("--auth-tokens: " + s.message());
+    }
     if (entries.empty()) {
       spdlog::warn("{} holds no tokens: every call will be refused until it has some (SIGHUP)",
                    flags.auth_tokens);
@@ -68,7 +70,9 @@ Status SetUpSecurity(const std::string& listen, const SecurityFlags& flags,
 
 Status ProtectMetrics(const std::string& path, prometheus::Exposer* exposer) {
   std::vector<TokenEntry> users;
-  LANDER_RETURN_IF_ERROR(Authenticator::ReadTokenFile(path, &users));
+  if (const Status s = Authenticator::ReadTokenFile(path, &users); !s.ok()) {
+    return Status::InvalidArgument("--metrics-auth: " + s.message());
+  }
   if (users.empty()) return Status::InvalidArgument("--metrics-auth " + path + " holds no user");
   exposer->RegisterAuth(
       [users = std::move(users)](const std::string& user, const std::string& password) {

@@ -93,6 +93,7 @@ struct PushFlags {
                     "http://127.0.0.1:9091 (job lander-train), periodically and at the end");
     app->add_option("--push-every", options.every_seconds,
                     "seconds between pushes while training (0 = only the final push)")
+        ->check(lander::cli::Between(0.0, 86400.0))
         ->capture_default_str();
     app->add_option("--push-instance", options.instance,
                     "the pushed group's instance label (default HOSTNAME-PID)");

@@ -64,7 +64,8 @@ void FastPpoFlags::Add(CLI::App* app) {
   Bind(app, "--gamma", &PpoConfig::gamma, "discount")->check(cli::Between(1e-9, 1.0));
   Bind(app, "--gae-lambda", &PpoConfig::gae_lambda, "GAE lambda")->check(cli::Between(0.0, 1.0));
   Bind(app, "--clip", &PpoConfig::clip, "PPO clip range")->check(cli::Between(1e-9, 10.0));
-  Bind(app, "--ent-coef", &PpoConfig::entropy_coef, "entropy bonus")->check(cli::Between(0.0, 10.0));
+  Bind(app, "--ent-coef", &PpoConfig::entropy_coef, "entropy bonus")
+      ->check(cli::Between(0.0, 10.0));
   Bind(app, "--vf-coef", &PpoConfig::value_coef, "value loss weight")
       ->check(cli::Between(0.0, 100.0));
   Bind(app, "--max-grad-norm", &PpoConfig::max_grad_norm, "global gradient-norm clip")
@@ -76,10 +77,10 @@ void FastPpoFlags::Add(CLI::App* app) {
        "scale rewards by the running std of the discounted return");
   Bind(app, "--obs-norm,!--no-obs-norm", &PpoConfig::normalize_observations,
        "normalise observations by their running mean and std");
-  hidden_option_ = app->add_option(
-      "--hidden", hidden_,
-      "hidden layer widths, comma-separated (fast)" + DefaultsNote(&PpoConfig::hidden))
-      ->check(cli::ListOf(cli::Between(1, 4096), 16));
+  hidden_option_ = app->add_option("--hidden", hidden_,
+                                   "hidden layer widths, comma-separated (fast)" +
+                                       DefaultsNote(&PpoConfig::hidden))
+                       ->check(cli::ListOf(cli::Between(1, 4096), 16));
   Bind(app, "--activation", &PpoConfig::activation, "hidden activation, tanh or relu")
       ->check(CLI::IsMember({"tanh", "relu"}));
   Bind(app, "--init-log-std", &PpoConfig::initial_log_std,

@@ -1,7 +1,8 @@
 // Copyright 2026 The Lunar Lander Service Authors.
 //
 // lander-client: smoke tests, play and benchmarks against a lander-server.
-//   lander-client [--server HOST:PORT] spec | health | play ... | bench ... | fairness ... | load ...
+//   lander-client [--server HOST:PORT] spec | health | play ... | bench ... | fairness ... | load
+//   ...
 
 #include <google/protobuf/util/json_util.h>
 
@@ -131,29 +132,30 @@ int main(int argc, char** argv) {
       "(the server needs --max-envs-per-client 4096 --max-envs 8192)");
   lander::FairnessOptions fairness;
   fairness_cmd->add_option("--seconds", fairness.seconds, "Measured time of each figure")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(0.001, 86400.0))
       ->capture_default_str();
   fairness_cmd->add_option("--rounds", fairness.rounds, "Alone and beside take turns this often")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 100000))
       ->capture_default_str();
   fairness_cmd
       ->add_option("--warmup-seconds", fairness.warmup_seconds,
                    "Unmeasured time after the neighbour starts, each turn")
-      ->check(CLI::NonNegativeNumber)
+      ->check(lander::cli::Between(0.0, 86400.0))
       ->capture_default_str();
   fairness_cmd->add_option("--victim-envs", fairness.victim_envs, "Envs the victim steps")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 100000))
       ->capture_default_str();
   fairness_cmd
       ->add_option("--neighbour-sessions", fairness.neighbour_sessions,
                    "Sessions the neighbour steps on, each on its own connection")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 1024))
       ->capture_default_str();
   fairness_cmd->add_option("--neighbour-envs", fairness.neighbour_envs, "Envs per neighbour vector")
-      ->check(CLI::PositiveNumber)
+      ->check(lander::cli::Between(1, 1000000))
       ->capture_default_str();
   fairness_cmd->add_flag("--continuous", fairness.continuous, "Step continuous envs");
-  fairness_cmd->add_option("--json", fairness.json_path, "Also write the figures to this file");
+  fairness_cmd->add_option("--json", fairness.json_path, "Also write the figures to this file")
+      ->check(lander::cli::OutputFile());
 
   CLI::App* load_cmd = app.add_subcommand(
       "load",
@@ -184,12 +186,15 @@ int main(int argc, char** argv) {
                    "Mean life of a stream with churn (uniform in (0, 2x))")
       ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
-  load_cmd->add_option("--metrics", load.metrics,
-                       "The server's metrics endpoint HOST:PORT (numeric IPv4); empty: not read");
+  load_cmd
+      ->add_option("--metrics", load.metrics,
+                   "The server's metrics endpoint HOST:PORT (numeric IPv4); empty: not read")
+      ->check(lander::cli::ListenAddress(/*allow_empty=*/true));
   load_cmd->add_option("--sample-every", load.sample_every, "Seconds between metric samples")
       ->check(CLI::Range(0.05, 3600.0))
       ->capture_default_str();
-  load_cmd->add_option("--samples-csv", load.samples_csv, "Also write every sample to this CSV");
+  load_cmd->add_option("--samples-csv", load.samples_csv, "Also write every sample to this CSV")
+      ->check(lander::cli::OutputFile());
   load_cmd
       ->add_option("--settle-seconds", load.settle_seconds,
                    "After the run, how long the server gets to free every env")
