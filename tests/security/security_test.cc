@@ -447,7 +447,7 @@ TEST_F(SecurityTest, PortsAboveTheRangeAreRefusedAndUnixSocketsPrintADialableAdd
   Status status;
   Start({"--listen", "127.0.0.1:99999"}, &status);
   EXPECT_FALSE(status.ok());
-  EXPECT_NE(ServerLog().find("port '99999' is not a number from 0 to 65535"), std::string::npos)
+  EXPECT_NE(ServerLog().find("port '99999' is not a number in 0..65535"), std::string::npos)
       << ServerLog();
 
   const std::string target = "unix://" + (dir_ / "lander.sock").string();

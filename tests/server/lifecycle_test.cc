@@ -634,7 +634,13 @@ TEST(ServerLifecycleTest, GracefulShutdownWithCallsInFlight) {
       break;
     }
   });
-  std::this_thread::sleep_for(milliseconds(400));
+  // Both loops must be under way before SIGTERM. A 1,024-env Make, Reset and first Step take
+  // a few hundred ms in Release, several times that under a sanitizer or on a loaded machine.
+  const auto warm_up_deadline = Clock::now() + milliseconds(20000);
+  while ((session_steps.load() == 0 || calls_started.load() == 0) &&
+         Clock::now() < warm_up_deadline) {
+    std::this_thread::sleep_for(milliseconds(10));
+  }
   ASSERT_GT(session_steps.load(), 0);
   ASSERT_GT(calls_started.load(), 0);
   const auto give_up = Clock::now() + milliseconds(5000);

@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -451,8 +452,13 @@ TEST_F(PushgatewayE2eTest, TheFinalPushCarriesTheEndOfTheBudget) {
 
   // A run of the same instance that never starts (options Train refuses) pushes nothing: its
   // zeros do not replace the values above.
-  args.push_back("--validate-every");
-  args.push_back("0");
+  // Each value passes the flags' own checks; their product (10^10 env steps per update) is
+  // what Train refuses.
+  for (const char* flag : {"--envs", "--rollout-steps"}) {
+    const auto it = std::find(args.begin(), args.end(), flag);
+    ASSERT_NE(it, args.end());
+    *std::next(it) = "100000";
+  }
   Child refused(args, dir_ / "refused.out");
   ASSERT_EQ(refused.Wait(), 1) << ReadFile(dir_ / "refused.out.err");
   EXPECT_EQ(Pushed("lander_trainer_env_steps_total", "budget"), 1024);

@@ -76,10 +76,10 @@ TEST(FastPpoFlagsTest, OneFlagChangesOneFieldOfTheContinuousDefaults) {
 
 TEST(FastPpoFlagsTest, ABadWidthListIsAnError) {
   PpoConfig c;
-  const Status s = Parse("--hidden 64,x", &c);
-  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(s.message().find("64,x"), std::string::npos);
-  EXPECT_FALSE(Parse("--hidden 64x", &c).ok());
+  // Refused while parsing, by the flag's own check (server/sim/cli_checks.h).
+  EXPECT_THROW(Parse("--hidden 64,x", &c), CLI::ValidationError);
+  EXPECT_THROW(Parse("--hidden 64x", &c), CLI::ValidationError);
+  EXPECT_THROW(Parse("--hidden 0", &c), CLI::ValidationError);
   EXPECT_THROW(Parse("--squash sigmoid", &c), CLI::ValidationError);
 }
 
