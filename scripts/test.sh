@@ -70,7 +70,9 @@ asan_stage() {
   # server with the test's environment), so a report in a server fails the run too.
   export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:strict_string_checks=1:check_initialization_order=1:detect_stack_use_after_return=1:log_path=$reports/asan"
   export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:log_path=$reports/ubsan"
-  export LSAN_OPTIONS="suppressions=$ROOT/tests/sanitizers/lsan.supp"
+  # print_suppressions=0: the list of suppressions used is not a report (it would land in
+  # the reports folder and fail the stage).
+  export LSAN_OPTIONS="suppressions=$ROOT/tests/sanitizers/lsan.supp:print_suppressions=0"
   # The reports are printed even when a test failed (a crashed server often fails one).
   local rc=0
   ctest --test-dir "$dir" --output-on-failure --timeout 1800 -L 'unit|integration' \

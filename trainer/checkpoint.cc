@@ -155,7 +155,8 @@ Status ReadCheckpoint(const std::string& path, Checkpoint* checkpoint) {
       return Status::DataLoss(corrupt + "tensor " + std::to_string(i) + " is cut short");
     }
     nn::Matrix<float> m(rows, cols);
-    std::memcpy(m.data(), data.data(), data.size());
+    // An empty tensor (0 rows or columns) has no storage: memcpy must not see its null data().
+    if (!data.empty()) std::memcpy(m.data(), data.data(), data.size());
     result.tensors.emplace(std::string(name), std::move(m));
   }
   if (!r.done()) return Status::DataLoss(corrupt + "trailing bytes after the tensors");

@@ -62,6 +62,19 @@ TEST_F(CheckpointTest, RoundTripsHeaderAndTensorsExactly) {
   EXPECT_EQ(ReadBytes().substr(0, 8), "LANDERCK");
 }
 
+// An empty tensor (found by fuzz_checkpoint: reading it copied from a null pointer, which
+// UBSan reports) reads back as an empty tensor of the same shape.
+TEST_F(CheckpointTest, RoundTripsAnEmptyTensor) {
+  Checkpoint c = Sample();
+  c.tensors["empty"] = nn::Matrix<float>(0, 3);
+  ASSERT_TRUE(WriteCheckpoint(path_, c).ok());
+  Checkpoint back;
+  ASSERT_TRUE(ReadCheckpoint(path_, &back).ok());
+  ASSERT_EQ(back.tensors.count("empty"), 1u);
+  EXPECT_EQ(back.tensors.at("empty").rows(), 0);
+  EXPECT_EQ(back.tensors.at("empty").cols(), 3);
+}
+
 TEST_F(CheckpointTest, ReplacesAtomicallyAndLeavesNoTemporaryFile) {
   Checkpoint c = Sample();
   ASSERT_TRUE(WriteCheckpoint(path_, c).ok());
