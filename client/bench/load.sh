@@ -3,9 +3,10 @@
 #
 # The load figures of docs/robustness.md, side by side in one run: the in-process 2-thread
 # figure of `lander-sim bench`, then `lander-client load` against one lander-server (2 physics
-# workers, loopback) at 1,000 sessions x 1 env and at 100 sessions x 100 envs (10,000 live
-# envs), and the targets: 0 errors, server throughput at 1,000 sessions >= 0.8 x in-process,
-# 10,000 live envs <= 1.2 GiB RSS. Exits 1 if a target is missed.
+# workers, loopback) at 1,000 sessions x 1 env, the same with GetSpec for Step (the RPC floor:
+# no physics) and at 100 sessions x 100 envs (10,000 live envs), and the targets: 0 errors,
+# server throughput at 1,000 sessions >= 0.8 x in-process, 10,000 live envs <= 1.2 GiB RSS.
+# Exits 1 if a target is missed.
 #   client/bench/load.sh [--build-dir build] [--seconds 20]   (build dir relative to the repo)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -16,7 +17,7 @@ while [[ $# -gt 0 ]]; do
   case "$1" in
     --build-dir) build_dir=$2; shift 2 ;;
     --seconds) seconds=$2; shift 2 ;;
-    -h|--help) sed -n '3,9p' "$0"; exit 0 ;;
+    -h|--help) sed -n '3,10p' "$0"; exit 0 ;;
     *) echo "load.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -62,31 +63,43 @@ echo "== in-process: lander-sim bench --threads 2"
 in_process=$(sed -n 's/^(c) env step on 2 threads.* \([0-9]\+\) steps\/s.*/\1/p' "$work/sim.txt")
 
 failed=0
-# run_load NAME SESSIONS ENVS: a fresh server per case, so each RSS figure is its own.
+# run_load NAME SESSIONS ENVS [LOAD FLAG...]: a fresh server per case, so each RSS figure is
+# its own.
 run_load() {
+  local name=$1 sessions=$2 envs=$3
+  shift 3
   echo
-  echo "== $1: lander-client load --sessions $2 --envs $3 --seconds $seconds"
+  echo "== $name: lander-client load --sessions $sessions --envs $envs --seconds $seconds $*"
   start_server
-  if ! "$client_bin" --server "$grpc_address" load --sessions "$2" --envs "$3" \
-      --seconds "$seconds" --connections 4 --metrics "$metrics_address" | tee "$work/$1.txt"; then
+  if ! "$client_bin" --server "$grpc_address" load --sessions "$sessions" --envs "$envs" \
+      --seconds "$seconds" --connections 4 --metrics "$metrics_address" "$@" \
+      | tee "$work/$name.txt"; then
     failed=1
   fi
   stop_server
 }
 run_load s1000 1000 1
+# The same 1,000 streams and round trips with GetSpec in place of Step: no physics at all, so
+# its rate bounds what any server could do at one request per env on this machine.
+run_load floor1000 1000 1 --request spec
 run_load s100x100 100 100
 
 rate_1000=$(sed -n 's/^env steps\/s: \([0-9]\+\).*/\1/p' "$work/s1000.txt")
+floor_1000=$(sed -n 's/^env steps\/s: \([0-9]\+\).*/\1/p' "$work/floor1000.txt")
 peak_mib=$(sed -n 's/^server peak RSS \([0-9.]\+\) MiB.*/\1/p' "$work/s100x100.txt")
 peak_envs=$(sed -n 's/^server during (peak envs.*envs *\([0-9]\+\) .*/\1/p' "$work/s100x100.txt")
 echo
 echo "== targets"
-awk -v r="$rate_1000" -v i="$in_process" -v m="$peak_mib" -v e="$peak_envs" -v f="$failed" '
+awk -v r="$rate_1000" -v i="$in_process" -v m="$peak_mib" -v e="$peak_envs" -v f="$failed" \
+    -v fl="$floor_1000" '
   BEGIN {
     ratio = (i > 0) ? r / i : 0
     printf "errors at 1,000 and 100x100 sessions: %s (target 0)\n", (f ? "SOME (see above)" : "0")
     printf "1,000 sessions: %d env steps/s = %.2f x in-process 2-thread %d (target >= 0.80): %s\n",
            r, ratio, i, ((ratio >= 0.8) ? "met" : "MISSED")
+    printf "  RPC floor, the same 1,000 streams with no physics: %d round trips/s = %.2f x " \
+           "in-process; steps reach %.2f x the floor\n", fl, (i > 0) ? fl / i : 0, \
+           (fl > 0) ? r / fl : 0
     printf "%d live envs: peak RSS %.1f MiB (target <= 1228.8 MiB = 1.2 GiB): %s\n",
            e, m, (m <= 1228.8) ? "met" : "MISSED"
     exit (f || ratio < 0.8 || m > 1228.8) ? 1 : 0

@@ -190,6 +190,14 @@ int main(int argc, char** argv) {
       ->add_option("--metrics", load.metrics,
                    "The server's metrics endpoint HOST:PORT (numeric IPv4); empty: not read")
       ->check(lander::cli::ListenAddress(/*allow_empty=*/true));
+  load_cmd
+      ->add_option_function<std::string>(
+          "--request",
+          [&load](const std::string& kind) { load.rpc_floor = kind == "spec"; },
+          "What each round trip sends: step (the vector, random actions) or spec (an "
+          "in-session GetSpec: the same round trips without physics, the RPC floor)")
+      ->check(CLI::IsMember({"step", "spec"}))
+      ->default_str("step");
   load_cmd->add_option("--sample-every", load.sample_every, "Seconds between metric samples")
       ->check(CLI::Range(0.05, 3600.0))
       ->capture_default_str();

@@ -169,8 +169,10 @@ class LoadStream final : public grpc::ClientBidiReactor<v1::SessionRequest, v1::
       shared_->running.fetch_add(1, std::memory_order_relaxed);
       ReportReady();
       SendStep();
-    } else if (response_.has_step()) {
+    } else if (response_.has_step() || response_.has_spec()) {
       shared_->step_latency.Record(micros);
+      // A floor round trip counts as one "step" of the vector: the rate reads as what the
+      // server could step at one request per vector if physics cost nothing.
       shared_->env_steps.fetch_add(shared_->options->envs, std::memory_order_relaxed);
       const Clock::time_point now = Clock::now();
       const bool life_over = life_end_.has_value() && now >= *life_end_;
@@ -222,6 +224,12 @@ class LoadStream final : public grpc::ClientBidiReactor<v1::SessionRequest, v1::
 
   void SendStep() {
     ran_ = true;
+    if (shared_->options->rpc_floor) {
+      v1::SessionRequest spec;
+      spec.mutable_get_spec();
+      Send(std::move(spec));
+      return;
+    }
     actions_.Next();
     v1::SessionRequest step;
     step.mutable_step()->set_vector_id(vector_id_);
@@ -468,6 +476,7 @@ Status ReportLoad(const LoadOptions& options, const Shared& shared, const RunRes
                 options.sessions, options.envs, options.seconds, options.connections, options.churn,
                 options.churn_mean_seconds);
   out << line;
+  if (options.rpc_floor) out << "rpc floor: in-session GetSpec instead of Step (no physics)\n";
   const double rate = run.window_seconds > 0 ? run.window_steps / run.window_seconds : 0;
   std::snprintf(line, sizeof(line),
                 "env steps/s: %.0f  (%lld env steps in the %.2f s window with every session "

@@ -10,6 +10,8 @@
 // All streams are driven by gRPC's callback API from one process (no thread per stream), so
 // thousands of streams fit in a few threads; they are spread over `connections` channels.
 //
+// With rpc_floor the streams send GetSpec where they would step (see LoadOptions).
+//
 // Prints: env steps per second over the window in which every stream was running, the
 // latency of step requests (p50/p99/p999, each request from its write to its reply), errors
 // by status code (in-band request errors and stream errors apart from the cancellations churn
@@ -39,6 +41,11 @@ struct LoadOptions {
   double sample_every = 1.0;        // seconds between metric samples during the run
   std::string samples_csv;          // also write every sample here (t,rss,fds,envs,sessions)
   double settle_seconds = 10.0;     // after the run, how long the server gets to free every env
+  // What each stepping round trip sends. false: a Step of the vector (random actions). true:
+  // an in-session GetSpec instead, the same streams and round trips with no physics, so the
+  // run measures the RPC floor at this concurrency (its rate is the most any server could
+  // step at one request per env, whatever its physics cost).
+  bool rpc_floor = false;
 };
 
 // Runs the load and prints the report. OK iff no request and no stream failed other than by

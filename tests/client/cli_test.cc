@@ -177,6 +177,55 @@ TEST_F(CliTest, FairnessSaysWhichFlagsTheNeighboursEnvsNeed) {
   EXPECT_NE(run.out.find("--max-envs-per-client"), std::string::npos) << run.out;
 }
 
+// The integer after `label` on the line that starts with `prefix` (-1 if absent).
+long long FigureAfter(const std::string& out, const std::string& prefix, const std::string& label) {
+  std::istringstream lines(out);
+  std::string line;
+  while (std::getline(lines, line)) {
+    if (line.rfind(prefix, 0) != 0) continue;
+    const size_t at = line.find(label);
+    if (at == std::string::npos) return -1;
+    return std::stoll(line.substr(at + label.size()));
+  }
+  return -1;
+}
+
+TEST_F(CliTest, LoadWithChurnFailsNothingAndLeavesNothingLive) {
+  const RunResult run = RunClient(Server() +
+                                  " load --sessions 16 --envs 2 --seconds 1.5 --connections 2"
+                                  " --churn 0.5 --churn-mean-seconds 0.2 --settle-seconds 5"
+                                  " --metrics " +
+                                  server_->metrics_address());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("request errors: none"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("stream errors (churn's own cancels apart): none"), std::string::npos)
+      << run.out;
+  EXPECT_GT(FigureAfter(run.out, "env steps/s:", "env steps/s: "), 0) << run.out;
+  // Mean life 0.2 s over 1.5 s: every slot lives several times, half the lives cut short.
+  EXPECT_GT(FigureAfter(run.out, "streams:", "streams: "), 16) << run.out;
+  EXPECT_GT(FigureAfter(run.out, "streams:", "closed cleanly, "), 0) << run.out;  // cut short
+  EXPECT_EQ(FigureAfter(run.out, "server after:", "envs "), 0) << run.out;
+  EXPECT_EQ(FigureAfter(run.out, "server after:", "sessions "), 0) << run.out;
+  EXPECT_GE(FigureAfter(run.out, "server during", "envs "), 2) << run.out;
+}
+
+TEST_F(CliTest, LoadRpcFloorSendsGetSpecInsteadOfSteps) {
+  const RunResult run = RunClient(Server() + " load --sessions 4 --seconds 0.3 --request spec");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("rpc floor: in-session GetSpec"), std::string::npos) << run.out;
+  EXPECT_GT(FigureAfter(run.out, "step requests:", "step requests: "), 4) << run.out;
+}
+
+TEST_F(CliTest, LoadCountsRefusedRequestsByCodeAndFails) {
+  // Three vectors of 600 envs exceed the default per-client quota (1,024 envs): at least
+  // one Make is refused, and the run says so and exits non-zero.
+  const RunResult run = RunClient(Server() + " --client-id load-quota-test load --sessions 3"
+                                  " --envs 600 --seconds 0.3 --settle-seconds 5");
+  EXPECT_NE(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("request errors: RESOURCE_EXHAUSTED"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("request(s) and"), std::string::npos) << run.out;
+}
+
 TEST(CliStandaloneTest, HealthExitsNonZeroWithoutAServer) {
   // A port that was just served and is now closed: nothing listens there.
   std::string address;
