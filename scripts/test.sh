@@ -92,14 +92,16 @@ asan_stage() {
 }
 
 # The threaded suites that run in one process: the worker pool, vector envs on it, the
-# registry (reaper thread) and the trainer's recovery from env failures. The suites that go
-# through gRPC (sessions, server lifecycle, trainer e2e) are not run under TSan: Debian's gRPC
+# registry (reaper thread), the sessions' request path (RequestRunner from many threads, with
+# session ends and the reaper racing the requests) and the trainer's recovery from env
+# failures. The suites that go through gRPC (sessions over the wire, server lifecycle, trainer
+# e2e) are not run under TSan: Debian's gRPC
 # and Abseil are not built with it, so their locks are invisible to it and every handoff
 # between gRPC's threads is reported as a race (411 reports in a 10 s session load of a TSan
 # lander-server; see docs/robustness.md). Hiding those would take suppressions that match
 # every stack through gRPC, our own code included.
 TSAN_TARGETS=(sim_tests server_unit_tests trainer_unit_test)
-TSAN_TESTS='WorkerPoolTest\.|VectorEnvTest\.|EnvRegistryTest\.|TrainTest\.Recovers'
+TSAN_TESTS='WorkerPoolTest\.|VectorEnvTest\.|EnvRegistryTest\.|RequestRunnerConcurrencyTest\.|TrainTest\.Recovers'
 
 tsan_stage() {
   local dir=$BUILD_DIR-tsan
