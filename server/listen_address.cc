@@ -6,6 +6,8 @@
 
 #include <charconv>
 
+#include "server/sim/host_port.h"
+
 namespace lander::server {
 namespace {
 
@@ -31,19 +33,13 @@ Status ParseListenAddress(std::string_view text, ListenAddress* out) {
     out->loopback = true;
     return Status::Ok();
   }
+  if (const std::string why = cli::CheckHostPort(text, /*min_port=*/0); !why.empty()) {
+    return Status::InvalidArgument("--listen: " + why);
+  }
   const size_t colon = text.rfind(':');
-  if (colon == std::string_view::npos || colon + 1 == text.size()) {
-    return Status::InvalidArgument("--listen " + std::string(text) +
-                                   ": want host:port (e.g. 127.0.0.1:50051) or unix:///path");
-  }
   const std::string_view port = text.substr(colon + 1);
-  int value = -1;
-  const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), value);
-  if (ec != std::errc() || end != port.data() + port.size() || value < 0 || value > 65535) {
-    return Status::InvalidArgument("--listen " + std::string(text) + ": port '" +
-                                   std::string(port) +
-                                   "' is not a number from 0 to 65535 (0: any free port)");
-  }
+  int value = 0;
+  std::from_chars(port.data(), port.data() + port.size(), value);  // checked above
   out->host = std::string(text.substr(0, colon));
   out->port = value;
   out->loopback = IsLoopbackHost(out->host);

@@ -23,8 +23,8 @@ struct ListenAddress {
   int port = 0;           // 0: any free port
 };
 
-// INVALID_ARGUMENT for a host:port whose port is not a number from 0 to 65535 (gRPC would
-// wrap 99999 to 34463 without a word) or an address without a port.
+// INVALID_ARGUMENT, naming --listen, for what cli::CheckHostPort refuses (a port that is not
+// a number from 0 to 65535, no port, no or a malformed host).
 Status ParseListenAddress(std::string_view text, ListenAddress* out);
 
 // The address to print for clients: the unix target as given, else host:bound_port.

@@ -22,36 +22,9 @@
 #include <type_traits>
 #include <vector>
 
+#include "server/sim/host_port.h"
+
 namespace lander::cli {
-
-// "" if `port` is a decimal port number in [min_port, 65535], else why not.
-inline std::string CheckPort(std::string_view port, int min_port) {
-  int value = -1;
-  const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), value);
-  if (port.empty() || ec != std::errc() || end != port.data() + port.size() || value < min_port ||
-      value > 65535) {
-    return "port '" + std::string(port) + "' is not a number in " + std::to_string(min_port) +
-           "..65535";
-  }
-  return "";
-}
-
-// "" if `address` is HOST:PORT or [IPV6]:PORT with a port in [min_port, 65535], else why not.
-inline std::string CheckHostPort(std::string_view address, int min_port) {
-  const std::string hint = " (expected HOST:PORT, e.g. 127.0.0.1:50051 or [::1]:50051)";
-  const size_t colon = address.rfind(':');
-  if (colon == std::string_view::npos) {
-    return "'" + std::string(address) + "' has no port" + hint;
-  }
-  const std::string_view host = address.substr(0, colon);
-  if (host.empty()) return "'" + std::string(address) + "' has no host" + hint;
-  if (host.front() == '[' ? host.back() != ']' || host.size() < 3
-                          : host.find_first_of("[]: \t") != std::string_view::npos) {
-    return "'" + std::string(address) + "' has a malformed host" + hint;
-  }
-  const std::string port = CheckPort(address.substr(colon + 1), min_port);
-  return port.empty() ? "" : "'" + std::string(address) + "': " + port + hint;
-}
 
 // An address to listen on: HOST:PORT (port 0: any free port) or unix:PATH. `allow_empty`
 // admits "" (e.g. --metrics "" disables the endpoint).
