@@ -33,6 +33,7 @@
 #include "server/server_metrics.h"
 #include "server/sim/worker_pool.h"
 #include "tests/fuzz/fuzz_util.h"
+#include "tests/support/recorded_completion.h"
 
 namespace lander::server {
 namespace {
@@ -45,31 +46,18 @@ constexpr ServerLimits kLimits{.max_envs_total = 20,
                                .lease_timeout_seconds = 300.0};
 constexpr std::array<const char*, 2> kClients = {"alice", "bob"};
 
-// One request's completion: counts its calls so "exactly once" can be checked.
-class Waiter final : public Completion {
+// One request's completion; "exactly once" is checked on its calls().
+class Waiter {
  public:
-  void OnComplete(const Status& status) override {
-    std::lock_guard<std::mutex> lock(mu_);
-    ++calls_;
-    status_ = status;
-    cv_.notify_all();
-  }
+  Completion* completion() { return &recorded_; }
   Status Wait() {
-    std::unique_lock<std::mutex> lock(mu_);
-    const bool done = cv_.wait_for(lock, std::chrono::seconds(20), [this] { return calls_ > 0; });
-    FUZZ_CHECK(done, "a request never completed");
-    return status_;
+    FUZZ_CHECK(recorded_.WaitFor(std::chrono::seconds(20)), "a request never completed");
+    return recorded_.status();
   }
-  int calls() {
-    std::lock_guard<std::mutex> lock(mu_);
-    return calls_;
-  }
+  int calls() const { return recorded_.calls(); }
 
  private:
-  std::mutex mu_;
-  std::condition_variable cv_;
-  int calls_ = 0;
-  Status status_;
+  testing::RecordedCompletion recorded_;
 };
 
 // What the registry must hold: vectors made and not closed.
@@ -285,14 +273,14 @@ Status Harness::Dispatch(const Caller& caller, const v1::SessionRequest& request
     case v1::SessionRequest::kClose:
       return runner_.Close(caller, request.close());
     case v1::SessionRequest::kReset:
-      runner_.Reset(caller, request.reset(), reply->mutable_reset(), &waiter);
+      runner_.Reset(caller, request.reset(), reply->mutable_reset(), waiter.completion());
       break;
     case v1::SessionRequest::kStep:
-      runner_.Step(caller, request.step(), reply->mutable_step(), &waiter);
+      runner_.Step(caller, request.step(), reply->mutable_step(), waiter.completion());
       break;
     case v1::SessionRequest::kRender:
       ++renders_;
-      runner_.Render(caller, request.render(), reply->mutable_render(), &waiter);
+      runner_.Render(caller, request.render(), reply->mutable_render(), waiter.completion());
       break;
     case v1::SessionRequest::REQUEST_NOT_SET:
       return Status::InvalidArgument("empty SessionRequest");
@@ -374,7 +362,7 @@ void Harness::Overlapping(const Caller& unary_caller) {
   const bool close_between = in_.ConsumeBool();
   Status closed = Status::Aborted("not tried");
   for (int i = 0; i < count; ++i) {
-    runner_.Step(caller, steps[i], &replies[i], &waiters[i]);
+    runner_.Step(caller, steps[i], &replies[i], waiters[i].completion());
     if (i == 0 && close_between) {
       v1::CloseRequest close;
       close.set_vector_id(id);

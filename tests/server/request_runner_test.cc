@@ -12,9 +12,7 @@
 #include <atomic>
 #include <bit>
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -23,33 +21,23 @@
 #include "server/env_registry.h"
 #include "server/request_runner.h"
 #include "server/sim/worker_pool.h"
+#include "tests/support/recorded_completion.h"
 
 namespace lander::server {
 namespace {
 
-// One request's completion; counts calls so that "exactly once" can be asserted.
-class Waiter final : public Completion {
+// One request's completion, which must come exactly once.
+class Waiter {
  public:
-  void OnComplete(const Status& status) override {
-    std::lock_guard lock(mu_);
-    ++calls_;
-    status_ = status;
-    cv_.notify_all();
-  }
-  // The request's status once it completed (a test failure if it never does).
+  Completion* completion() { return &recorded_; }
   Status Wait() {
-    std::unique_lock lock(mu_);
-    const bool done = cv_.wait_for(lock, std::chrono::seconds(60), [this] { return calls_ > 0; });
-    EXPECT_TRUE(done) << "a request never completed";
-    EXPECT_EQ(calls_, 1) << "a request completed more than once";
-    return status_;
+    EXPECT_TRUE(recorded_.WaitFor(std::chrono::seconds(60))) << "a request never completed";
+    EXPECT_EQ(recorded_.calls(), 1) << "a request completed more than once";
+    return recorded_.status();
   }
 
  private:
-  std::mutex mu_;
-  std::condition_variable cv_;
-  int calls_ = 0;
-  Status status_;
+  testing::RecordedCompletion recorded_;
 };
 
 class Hash {
@@ -91,7 +79,7 @@ uint64_t RunSession(RequestRunner* runner, const Caller& caller, int num_envs, u
   reset.set_vector_id(made.vector_id());
   v1::ResetResponse reset_reply;
   Waiter reset_done;
-  runner->Reset(caller, reset, &reset_reply, &reset_done);
+  runner->Reset(caller, reset, &reset_reply, reset_done.completion());
   EXPECT_TRUE(reset_done.Wait().ok());
   hash.AddFloats(reset_reply.observations());
   for (int t = 0; t < steps; ++t) {
@@ -100,7 +88,7 @@ uint64_t RunSession(RequestRunner* runner, const Caller& caller, int num_envs, u
     for (int i = 0; i < num_envs; ++i) step.add_discrete_actions((seed * 31 + t * 7 + i) % 4);
     v1::StepResponse reply;
     Waiter done;
-    runner->Step(caller, step, &reply, &done);
+    runner->Step(caller, step, &reply, done.completion());
     const Status status = done.Wait();
     EXPECT_TRUE(status.ok()) << status.ToString();
     hash.AddFloats(reply.observations());
@@ -114,7 +102,7 @@ uint64_t RunSession(RequestRunner* runner, const Caller& caller, int num_envs, u
     request.set_format(v1::IMAGE_FORMAT_RGB);
     v1::RenderResponse frame;
     Waiter done;
-    runner->Render(caller, request, &frame, &done);
+    runner->Render(caller, request, &frame, done.completion());
     const Status status = done.Wait();
     EXPECT_TRUE(status.ok()) << status.ToString();
     EXPECT_EQ(frame.data().size(), static_cast<size_t>(frame.width()) * frame.height() * 3);
@@ -180,7 +168,7 @@ void StepUntilRefused(RequestRunner* runner, const Caller& caller, uint64_t vect
   reset.set_vector_id(vector_id);
   v1::ResetResponse reset_reply;
   Waiter reset_done;
-  runner->Reset(caller, reset, &reset_reply, &reset_done);
+  runner->Reset(caller, reset, &reset_reply, reset_done.completion());
   if (const Status status = reset_done.Wait(); !status.ok()) return refuse(status);
   for (int t = 0; t < 200; ++t) {
     v1::StepRequest step;
@@ -188,7 +176,7 @@ void StepUntilRefused(RequestRunner* runner, const Caller& caller, uint64_t vect
     for (int i = 0; i < num_envs; ++i) step.add_discrete_actions(t % 4);
     v1::StepResponse reply;
     Waiter done;
-    runner->Step(caller, step, &reply, &done);
+    runner->Step(caller, step, &reply, done.completion());
     const Status status = done.Wait();
     if (!status.ok()) return refuse(status);
   }
