@@ -64,14 +64,7 @@ void RequestRunner::Reset(const Caller& caller, const v1::ResetRequest& request,
   Vector* vector = held.get();
   Status status = ToResetArgs(request, &vector->reset_args);
   if (status.ok()) status = vector->batch->PrepareReset(vector->reset_args);
-  if (!status.ok()) {
-    registry_->Release(vector);
-    completion->OnComplete(status);
-    return;
-  }
-  vector->completion = completion;
-  vector->response = response;
-  vector->self = std::move(held);
+  if (!HoldOrRefuse(std::move(held), status, response, completion)) return;
   RunBatch(
       caller, vector,
       [vector](int begin, int end) { vector->batch->ResetRange(begin, end, &vector->result); },
@@ -90,6 +83,20 @@ void RequestRunner::FinishReset(Vector* vector) {
     metrics_->RecordResets(count);
   }
   EndRequest(vector, Status::Ok());
+}
+
+bool RequestRunner::HoldOrRefuse(std::shared_ptr<Vector> held, const Status& status,
+                                 google::protobuf::Message* response, Completion* completion) {
+  Vector* vector = held.get();
+  if (!status.ok()) {
+    registry_->Release(vector);
+    completion->OnComplete(status);
+    return false;
+  }
+  vector->completion = completion;
+  vector->response = response;
+  vector->self = std::move(held);
+  return true;
 }
 
 std::shared_ptr<Vector> RequestRunner::AcquireOrComplete(const Caller& caller, uint64_t vector_id,
@@ -120,14 +127,7 @@ void RequestRunner::Step(const Caller& caller, const v1::StepRequest& request,
     status = vector->batch->PrepareStepDiscrete(std::span<const int32_t>(
         request.discrete_actions().data(), request.discrete_actions_size()));
   }
-  if (!status.ok()) {
-    registry_->Release(vector);
-    completion->OnComplete(status);
-    return;
-  }
-  vector->completion = completion;
-  vector->response = response;
-  vector->self = std::move(held);
+  if (!HoldOrRefuse(std::move(held), status, response, completion)) return;
   RunBatch(
       caller, vector,
       [vector](int begin, int end) {
@@ -167,14 +167,7 @@ void RequestRunner::Render(const Caller& caller, const v1::RenderRequest& reques
     status = Status::InvalidArgument("format = " + std::to_string(request.format()) +
                                      " is not a known image format: use PNG (0) or RGB (1)");
   }
-  if (!status.ok()) {
-    registry_->Release(vector);
-    completion->OnComplete(status);
-    return;
-  }
-  vector->completion = completion;
-  vector->response = response;
-  vector->self = std::move(held);
+  if (!HoldOrRefuse(std::move(held), status, response, completion)) return;
   const int env_index = request.env_index();
   const v1::ImageFormat format = request.format();
   pool_->Submit(QueueKeyOf(caller.client_id), [this, vector, env_index, format] {

@@ -63,6 +63,11 @@ class RequestRunner {
   // the registry's status and returns null.
   std::shared_ptr<Vector> AcquireOrComplete(const Caller& caller, uint64_t vector_id,
                                             Completion* completion);
+  // If `status` is an error, gives the vector back and completes the request with it (false);
+  // otherwise binds the request's response and completion to the vector, which `self` keeps
+  // alive until EndRequest (true).
+  bool HoldOrRefuse(std::shared_ptr<Vector> held, const Status& status,
+                    google::protobuf::Message* response, Completion* completion);
   // Hands the held vector to the pool's completion; ends the request.
   void FinishReset(Vector* vector);
   void FinishStep(Vector* vector);
