@@ -73,3 +73,31 @@ class ServerProcess:
                 self.process.wait()
         self.process.stdout.close()
         return self.process.returncode
+
+
+class ModuleServer:
+    """One lander-server shared by the tests of a module, started and stopped by unittest's
+    module fixtures:
+
+        SERVER = ModuleServer("--max-envs-per-client", 16)
+        setUpModule, tearDownModule = SERVER.start, SERVER.stop
+
+    Other attributes (address, metric, wait_metric, ...) are those of the running
+    ServerProcess."""
+
+    def __init__(self, *args, **kwargs):
+        self._args, self._kwargs, self._server = args, kwargs, None
+
+    def start(self):
+        self._server = ServerProcess(*self._args, **self._kwargs)
+
+    def stop(self):
+        if self._server is not None:
+            self._server.stop()
+            self._server = None
+
+    def __getattr__(self, name):
+        server = self.__dict__.get("_server")
+        if server is None:
+            raise AttributeError(f"{name}: the module's lander-server is not running")
+        return getattr(server, name)

@@ -16,19 +16,11 @@ import lander_client as lc
 from lander_client import connection, errors
 from lander_client import lander_pb2 as pb
 from lander_client._session import Session
-from lander_test_server import ServerProcess
+from lander_test_server import ModuleServer, ServerProcess
 
-SERVER = None
 QUOTA = 16
-
-
-def setUpModule():
-    global SERVER
-    SERVER = ServerProcess("--max-envs-per-client", QUOTA)
-
-
-def tearDownModule():
-    SERVER.stop()
+SERVER = ModuleServer("--max-envs-per-client", QUOTA)
+setUpModule, tearDownModule = SERVER.start, SERVER.stop
 
 
 def make(num_envs, **kwargs):

@@ -6,19 +6,13 @@ import subprocess
 import sys
 import unittest
 
-from lander_test_server import ServerProcess
+from lander_test_server import ModuleServer
 
 EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples")
-SERVER = None
 
 
-def setUpModule():
-    global SERVER
-    SERVER = ServerProcess()
-
-
-def tearDownModule():
-    SERVER.stop()
+SERVER = ModuleServer()
+setUpModule, tearDownModule = SERVER.start, SERVER.stop
 
 
 def run(script, *args):

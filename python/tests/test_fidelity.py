@@ -12,19 +12,13 @@ import unittest
 import numpy as np
 
 import lander_client as lc
-from lander_test_server import ServerProcess
+from lander_test_server import ModuleServer
 
-SERVER = None
 DATA = os.environ.get("LANDER_TEST_DATA", "../../tests/data")
 
 
-def setUpModule():
-    global SERVER
-    SERVER = ServerProcess()
-
-
-def tearDownModule():
-    SERVER.stop()
+SERVER = ModuleServer()
+setUpModule, tearDownModule = SERVER.start, SERVER.stop
 
 
 def local_trajectory(num_envs, seed, mode, continuous, actions):

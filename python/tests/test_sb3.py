@@ -7,18 +7,12 @@ import unittest
 import numpy as np
 
 import lander_client as lc
-from lander_test_server import ServerProcess
-
-SERVER = None
+from lander_test_server import ModuleServer
 
 
-def setUpModule():
-    global SERVER
-    SERVER = ServerProcess()
 
-
-def tearDownModule():
-    SERVER.stop()
+SERVER = ModuleServer()
+setUpModule, tearDownModule = SERVER.start, SERVER.stop
 
 
 class SB3ContractTest(unittest.TestCase):
