@@ -14,7 +14,8 @@ import numpy as np
 
 from lander_client import connection as conn
 from lander_client import spaces
-from lander_client.vector_env import RENDER_FPS, RemoteVectorEnv, refuse_pickle
+from lander_client._stream_owner import StreamOwner
+from lander_client.vector_env import RENDER_FPS, RemoteVectorEnv
 
 if spaces.HAVE_GYMNASIUM:  # pragma: no cover
     import gymnasium
@@ -23,7 +24,7 @@ else:
     _EnvBase = object
 
 
-class RemoteEnv(_EnvBase):
+class RemoteEnv(StreamOwner, _EnvBase):
     """A single remote env. Keywords as RemoteVectorEnv's (env options, render_mode,
     connection options), without num_envs, autoreset_mode and streams."""
 
@@ -71,18 +72,9 @@ class RemoteEnv(_EnvBase):
         if vector is not None:
             vector.close()
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
-
     def __del__(self):
         pass  # the vector's own __del__ ends its stream
 
-    def __reduce_ex__(self, protocol):
-        refuse_pickle(self)
 
     def __repr__(self):
         return f"RemoteEnv(address={self._vector.connection.address!r}, continuous={self.continuous})"

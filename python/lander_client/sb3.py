@@ -18,7 +18,8 @@ stable_baselines3 is importable the class derives from its VecEnv.
 import numpy as np
 
 from lander_client import spaces
-from lander_client.vector_env import RemoteVectorEnv, refuse_pickle
+from lander_client._stream_owner import StreamOwner
+from lander_client.vector_env import RemoteVectorEnv
 
 try:  # pragma: no cover - SB3 is not a Debian package
     from stable_baselines3.common.vec_env import VecEnv as _VecEnvBase
@@ -49,7 +50,7 @@ def tile_images(images):
         rows * h, cols * w, c)
 
 
-class SB3VecEnv(_VecEnvBase):
+class SB3VecEnv(StreamOwner, _VecEnvBase):
     """`venv` (a RemoteVectorEnv made with autoreset_mode=SAME_STEP) as an SB3 VecEnv."""
 
     def __init__(self, venv):
@@ -171,12 +172,3 @@ class SB3VecEnv(_VecEnvBase):
     def unwrapped(self):
         return self
 
-    def __reduce_ex__(self, protocol):
-        refuse_pickle(self)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False

@@ -27,6 +27,7 @@ from lander_client import errors
 from lander_client import lander_pb2 as pb
 from lander_client import spaces
 from lander_client._session import Session, unwrap
+from lander_client._stream_owner import StreamOwner
 
 if spaces.HAVE_GYMNASIUM:  # pragma: no cover - not importable in the tests
     import gymnasium.vector
@@ -46,13 +47,6 @@ STEP_TRANSPORTS = ("unary", "session")
 
 def _identity(data):
     return data
-
-
-def refuse_pickle(obj):
-    raise TypeError(
-        f"{type(obj).__name__} cannot be pickled or copied: it owns live gRPC streams to "
-        f"lander-server. Pass the address and options to the other process (or a function that "
-        f"makes the env) and make a new env there.")
 
 
 class _Part:
@@ -101,7 +95,7 @@ def env_options(continuous, gravity, enable_wind, wind_power, turbulence_power,
     return options
 
 
-class RemoteVectorEnv(_VectorEnvBase):
+class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
     """`num_envs` LunarLander-v3 envs on lander-server at `address`.
 
     Env options are make()'s keyword arguments (None: Gymnasium's default). autoreset_mode:
@@ -504,21 +498,12 @@ class RemoteVectorEnv(_VectorEnvBase):
         self._step_pending = False
         self.closed = True
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
-
     def __del__(self):
         # No round trips here: at interpreter exit gRPC's threads may be gone already.
         parts, self._parts = getattr(self, "_parts", []), []
         for part in parts:
             part.abort()
 
-    def __reduce_ex__(self, protocol):
-        refuse_pickle(self)
 
     def __repr__(self):
         return (f"RemoteVectorEnv(num_envs={self.num_envs}, address={self.connection.address!r}, "
