@@ -14,6 +14,7 @@ add_library(lander_service STATIC
   listen_address.cc
   security_setup.cc
   lander_service.cc
+  memory_trimmer.cc
   process_metrics.cc
   proto_convert.cc
   render_frame.cc

@@ -26,6 +26,7 @@
 #include "server/env_registry.h"
 #include "server/exposer_stop.h"
 #include "server/lander_service.h"
+#include "server/memory_trimmer.h"
 #include "server/process_metrics.h"
 #include "server/request_runner.h"
 #include "server/security_setup.h"
@@ -47,6 +48,7 @@ struct Flags {
   ServerLimits limits;
   lander::server::Scheduling scheduling;
   double grace_period_seconds = 5.0;
+  double trim_memory_seconds = 10.0;
   std::string log_level = "info";
 };
 
@@ -111,6 +113,8 @@ int Serve(const Flags& flags) {
   health->SetServingStatus(true);
   health->SetServingStatus("lander.v1.LanderService", true);
   registry.StartReaper();
+  const lander::server::MemoryTrimmer trimmer(
+      std::chrono::duration<double>(flags.trim_memory_seconds));
 
   const std::string grpc_address = lander::server::DialAddress(security.listen, port);
   spdlog::info(
@@ -210,6 +214,11 @@ int main(int argc, char** argv) {
                  "Seconds of idleness after which a vector made by unary Make is reclaimed "
                  "(0: never)")
       ->check(lander::cli::Between(0.0, 31536000.0))
+      ->capture_default_str();
+  app.add_option("--trim-memory-seconds", flags.trim_memory_seconds,
+                 "Every this many seconds, hand the heap freed envs left behind back to the "
+                 "OS (malloc_trim), so RSS follows the live envs (0: never)")
+      ->check(lander::cli::Between(0.0, 86400.0))
       ->capture_default_str();
   app.add_option("--grace-period", flags.grace_period_seconds,
                  "Seconds in-flight calls get to finish after SIGTERM/SIGINT")

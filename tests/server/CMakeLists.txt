@@ -4,7 +4,8 @@ add_library(server_test_util STATIC server_test_util.cc)
 target_link_libraries(server_test_util PUBLIC lander_test_support lander_proto lander_sim
   gRPC::grpc++ GTest::gtest)
 
-add_executable(server_unit_tests registry_test.cc proto_convert_test.cc request_runner_test.cc)
+add_executable(server_unit_tests registry_test.cc proto_convert_test.cc request_runner_test.cc
+                                 memory_trimmer_test.cc)
 target_link_libraries(server_unit_tests PRIVATE lander_service GTest::gtest_main)
 gtest_discover_tests(server_unit_tests PROPERTIES LABELS unit)
 
