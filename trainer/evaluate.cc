@@ -42,6 +42,10 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
     return Status::DataLoss("checkpoint " + options.checkpoint +
                             " has no usable network description: " + e.what());
   }
+  if (const Status valid = ValidatePolicySpec(spec); !valid.ok()) {
+    return Status::DataLoss("checkpoint " + options.checkpoint +
+                            " describes networks that cannot be built: " + valid.message());
+  }
   ActorCritic agent(spec);
   LANDER_RETURN_IF_ERROR(RestoreAgent(checkpoint, &agent));
 

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
+#include "server/sim/lunar_lander_spec.h"
 #include "trainer/nn/distributions.h"
 #include "trainer/nn/init.h"
 
@@ -49,6 +51,79 @@ void ObservationFilter::Apply(const Matrix<float>& raw, Matrix<float>* out) cons
   for (Eigen::Index j = 0; j < raw.cols(); ++j) {
     out->col(j).array() = ((raw.col(j).array() - mean) * inv_std).max(-10.0f).min(10.0f);
   }
+}
+
+namespace {
+
+constexpr int kMaxLayerWidth = 4096;  // as --hidden's widths
+
+// "" if `layers` is a chain from `in` to `out` features of layers the project can build.
+std::string CheckNetwork(const std::vector<nn::LayerSpec>& layers, int in, int out) {
+  if (layers.empty()) return "has no layers";
+  int size = in;
+  for (size_t i = 0; i < layers.size(); ++i) {
+    const nn::LayerSpec& l = layers[i];
+    const std::string where = "layer " + std::to_string(i) + " ";
+    switch (l.kind) {
+      case LayerKind::kDense:
+        if (l.in != size) {
+          return where + "(dense) takes " + std::to_string(l.in) + " features, but " +
+                 std::to_string(size) + " reach it";
+        }
+        if (l.out < 1 || l.out > kMaxLayerWidth) {
+          return where + "(dense) has " + std::to_string(l.out) + " outputs, not 1.." +
+                 std::to_string(kMaxLayerWidth);
+        }
+        size = l.out;
+        break;
+      case LayerKind::kTanh:
+      case LayerKind::kRelu:
+        break;
+      case LayerKind::kPrelu:
+        if (!std::isfinite(l.prelu_init)) return where + "(prelu) has a non-finite slope";
+        break;
+      case LayerKind::kDropout:
+        if (!(l.probability >= 0 && l.probability < 1)) {
+          return where + "(dropout) has probability " + std::to_string(l.probability) +
+                 ", not in [0, 1)";
+        }
+        break;
+      default:
+        return where + "has unknown kind " + std::to_string(static_cast<int>(l.kind));
+    }
+  }
+  if (size != out) {
+    return "ends in " + std::to_string(size) + " outputs, not " + std::to_string(out);
+  }
+  return "";
+}
+
+}  // namespace
+
+Status ValidatePolicySpec(const PolicySpec& spec) {
+  const bool continuous = spec.action_kind == ActionKind::kContinuous;
+  if (spec.action_kind != ActionKind::kDiscrete && !continuous) {
+    return Status::InvalidArgument("policy: unknown action kind " +
+                                   std::to_string(static_cast<int>(spec.action_kind)));
+  }
+  const int actions = continuous ? kContinuousActionSize : kNumDiscreteActions;
+  if (spec.observation_size != kObservationSize || spec.action_size != actions) {
+    return Status::InvalidArgument(
+        "policy: observation size " + std::to_string(spec.observation_size) + " and action size " +
+        std::to_string(spec.action_size) + " are not the lander's " +
+        std::to_string(kObservationSize) + " and " + std::to_string(actions));
+  }
+  if (const std::string why = CheckNetwork(spec.actor, spec.observation_size, actions);
+      !why.empty()) {
+    return Status::InvalidArgument("policy: the actor network " + why);
+  }
+  if (const std::string why = CheckNetwork(spec.critic, spec.observation_size, 1); !why.empty()) {
+    return Status::InvalidArgument("policy: the critic network " + why);
+  }
+  if (!std::isfinite(spec.initial_log_std)) {
+    return Status::InvalidArgument("policy: the initial log std is not finite");
+  }
+  return Status::Ok();
 }
 
 ActorCritic::ActorCritic(const PolicySpec& spec)

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "server/sim/status.h"
 #include "trainer/nn/layers.h"
 #include "trainer/nn/sequential.h"
 #include "trainer/nn/types.h"
@@ -45,6 +46,14 @@ struct PolicySpec {
   // norm_obs); the statistics travel with the checkpoint.
   bool normalize_observations = false;
 };
+
+// OK iff `spec` describes networks that can be built and run on the lander: observation size
+// 8; action size 4 (discrete) or 2 (continuous); each network a chain of known layer kinds
+// whose dense layers take the size the chain has reached (1..4096 features each) and that ends
+// in action_size outputs (actor) or 1 (critic); dropout in [0, 1); finite PReLU slopes and
+// initial log std. A description read from a checkpoint must pass before ActorCritic is built
+// from it (INVALID_ARGUMENT naming the network and layer otherwise).
+Status ValidatePolicySpec(const PolicySpec& spec);
 
 // Running per-feature mean and variance of the observations, and the normalisation they give.
 class ObservationFilter {

@@ -6,11 +6,9 @@
 
 namespace lander::trainer {
 
-NLOHMANN_JSON_SERIALIZE_ENUM(nn::LayerKind, {{nn::LayerKind::kDense, "dense"},
-                                             {nn::LayerKind::kTanh, "tanh"},
-                                             {nn::LayerKind::kRelu, "relu"},
-                                             {nn::LayerKind::kPrelu, "prelu"},
-                                             {nn::LayerKind::kDropout, "dropout"}})
+// Layer kinds are stored as their integer values (nn::LayerKind's order), as every checkpoint
+// written so far has them; a value read back is checked by ValidatePolicySpec before a network
+// is built from it.
 NLOHMANN_JSON_SERIALIZE_ENUM(ActionKind, {{ActionKind::kDiscrete, "discrete"},
                                           {ActionKind::kContinuous, "continuous"}})
 NLOHMANN_JSON_SERIALIZE_ENUM(ActionSquash,
@@ -21,7 +19,7 @@ namespace {
 nlohmann::json LayersToJson(const std::vector<nn::LayerSpec>& layers) {
   nlohmann::json out = nlohmann::json::array();
   for (const nn::LayerSpec& l : layers) {
-    nlohmann::json j = {{"kind", l.kind}};
+    nlohmann::json j = {{"kind", static_cast<int>(l.kind)}};
     if (l.kind == nn::LayerKind::kDense) {
       j["in"] = l.in;
       j["out"] = l.out;
@@ -39,7 +37,7 @@ std::vector<nn::LayerSpec> LayersFromJson(const nlohmann::json& j) {
   std::vector<nn::LayerSpec> out;
   for (const auto& l : j) {
     nn::LayerSpec spec;
-    spec.kind = l.at("kind").get<nn::LayerKind>();
+    spec.kind = static_cast<nn::LayerKind>(l.at("kind").get<int>());
     spec.in = l.value("in", 0);
     spec.out = l.value("out", 0);
     spec.probability = l.value("p", 0.0);

@@ -11,10 +11,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include "tests/support/metrics_scrape.h"
 #include "tests/trainer/fake_env.h"
+#include "trainer/checkpoint.h"
 #include "trainer/evaluate.h"
 #include "trainer/state_io.h"
 
@@ -180,6 +182,34 @@ TEST_F(TrainTest, ResumeFromACorruptCheckpointIsAClearError) {
   const Status s = Train(o, local_.get(), nullptr, nullptr, &r);
   EXPECT_FALSE(s.ok());
   EXPECT_NE(s.message().find("bad.bin"), std::string::npos) << s.ToString();
+}
+
+// Found by fuzz_checkpoint: a layer kind outside LayerKind made Evaluate build a network with
+// a null layer (UBSan: member call on null pointer). Every description is checked first.
+TEST_F(TrainTest, EvalOfACheckpointWhoseNetworksCannotBeBuiltIsDataLoss) {
+  TrainResult r;
+  ASSERT_TRUE(Train(Tiny("run"), local_.get(), nullptr, nullptr, &r).ok());
+  Checkpoint good;
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &good).ok());
+  const std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>> breakages = {
+      {[](nlohmann::json& p) { p["critic"][2]["kind"] = 5; }, "unknown kind 5"},
+      {[](nlohmann::json& p) { p["actor"][2]["in"] = 31; }, "takes 31 features, but 32"},
+      {[](nlohmann::json& p) { p["actor"][4]["out"] = 3; }, "ends in 3 outputs, not 4"},
+      {[](nlohmann::json& p) { p["critic"][0]["out"] = 1 << 20; }, "not 1..4096"},
+      {[](nlohmann::json& p) { p["observation_size"] = 9; }, "observation size 9"},
+      {[](nlohmann::json& p) { p["actor"] = nlohmann::json::array(); }, "has no layers"},
+  };
+  for (const auto& [breakage, expected] : breakages) {
+    Checkpoint bad = good;
+    breakage(bad.header["policy"]);
+    const std::string path = (dir_ / "bad.bin").string();
+    ASSERT_TRUE(WriteCheckpoint(path, bad).ok());
+    EvalResult result;
+    const Status s = Evaluate({.checkpoint = path, .episodes = 1, .out = &sink_}, local_.get(),
+                              &result);
+    EXPECT_EQ(s.code(), StatusCode::kDataLoss) << expected << ": " << s.ToString();
+    EXPECT_NE(s.message().find(expected), std::string::npos) << s.ToString();
+  }
 }
 
 TEST_F(TrainTest, RecoversFromAnEnvFailureByDiscardingThePartialRollout) {
