@@ -40,21 +40,29 @@ std::vector<std::string_view> SplitFields(std::string_view line) {
   return fields;
 }
 
+// How a refusal shows a field of the file: quoted when short, else only its length, so that a
+// digest (or a token pasted by mistake) in a malformed field never reaches the log.
+std::string Shown(std::string_view field) {
+  constexpr size_t kLongest = 24;  // far shorter than a digest (64) or a token make-token.sh makes
+  if (field.size() <= kLongest) return "'" + std::string(field) + "'";
+  return "a " + std::to_string(field.size()) + "-character value";
+}
+
 // Applies one `key=value` option to `entry`. Returns an error message, empty when fine.
 std::string ApplyOption(std::string_view option, TokenEntry* entry, std::set<std::string>* seen) {
   const size_t eq = option.find('=');
   if (eq == std::string_view::npos) {
-    return "option '" + std::string(option) + "' is not key=value (max_envs=N, scope=read-only)";
+    return "option " + Shown(option) + " is not key=value (max_envs=N, scope=read-only)";
   }
   const std::string key(option.substr(0, eq));
   const std::string_view value = option.substr(eq + 1);
-  if (!seen->insert(key).second) return "option '" + key + "' given twice";
+  if (!seen->insert(key).second) return "option " + Shown(key) + " given twice";
   if (key == "max_envs") {
     int n = 0;
     const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), n);
     if (ec != std::errc() || end != value.data() + value.size() || n < 1 || n > kMaxEnvsLimit) {
       return "max_envs wants a whole number from 1 to " + std::to_string(kMaxEnvsLimit) +
-             ", got '" + std::string(value) + "'";
+             ", got " + Shown(value);
     }
     entry->max_envs = n;
     return "";
@@ -65,11 +73,11 @@ std::string ApplyOption(std::string_view option, TokenEntry* entry, std::set<std
     } else if (value == "read-write") {
       entry->read_only = false;
     } else {
-      return "scope is read-only or read-write, got '" + std::string(value) + "'";
+      return "scope is read-only or read-write, got " + Shown(value);
     }
     return "";
   }
-  return "unknown option '" + key + "' (known: max_envs, scope)";
+  return "unknown option " + Shown(key) + " (known: max_envs, scope)";
 }
 
 // Parses one line without its comment; `*blank` when it holds nothing.

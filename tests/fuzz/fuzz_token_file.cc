@@ -4,9 +4,11 @@
 // the text). Checks: no crash or sanitizer report; a refusal leaves no entries and names the
 // line ("line N: ..."); an accepted file has unique digests, non-empty client ids without
 // blanks, quotas in range, and reads back to the same entries when written out again in the
-// documented format. Not checked: that a refusal never quotes a digest; it quotes a malformed
-// option verbatim, which may hold one (corpus/token_file/seed-option-like-a-digest).
+// documented format; a refusal never quotes a digest back (no run of 32 or more hex digits:
+// it used to quote a malformed option verbatim, corpus/token_file/seed-option-like-a-digest).
 
+#include <algorithm>
+#include <cctype>
 #include <cstdint>
 #include <set>
 #include <string>
@@ -30,12 +32,23 @@ std::string Write(const std::vector<TokenEntry>& entries) {
   return text;
 }
 
+size_t LongestHexRun(std::string_view text) {
+  size_t longest = 0, run = 0;
+  for (char c : text) {
+    run = std::isxdigit(static_cast<unsigned char>(c)) ? run + 1 : 0;
+    longest = std::max(longest, run);
+  }
+  return longest;
+}
+
 void Check(std::string_view text) {
   std::vector<TokenEntry> entries;
   const Status status = ParseTokenFile(text, &entries);
   if (!status.ok()) {
     FUZZ_CHECK(entries.empty(), "a refused file left %zu entries", entries.size());
     FUZZ_CHECK(status.message().starts_with("line "), "refusal names no line: %s",
+               status.message().c_str());
+    FUZZ_CHECK(LongestHexRun(status.message()) < 32, "refusal quotes a digest: %s",
                status.message().c_str());
     return;
   }

@@ -64,6 +64,10 @@ TEST(TokenFileTest, ErrorsNameTheLineAndLeaveNothing) {
       {kDigestA + " alice read-only\n", "line 1: option 'read-only' is not key=value"},
       {kDigestA + " alice max_envs=1 max_envs=2\n", "line 1: option 'max_envs' given twice"},
       {kDigestA + " alice\n\n" + kDigestA + " bob\n", "line 3: this digest already appears"},
+      // A digest pasted where an option goes is shown by its length only.
+      {kDigestA + " alice " + kDigestA + "\n", "option a 64-character value is not key=value"},
+      {kDigestA + " alice x" + kDigestA + "=1\n", "unknown option a 65-character value"},
+      {kDigestA + " alice scope=" + kDigestA + "\n", "got a 64-character value"},
   };
   for (const Case& c : cases) {
     std::vector<TokenEntry> entries(1);
