@@ -7,6 +7,7 @@
 #include <zlib.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -109,6 +110,22 @@ Status WriteCheckpoint(const std::string& path, const Checkpoint& checkpoint) {
   return Status::Ok();
 }
 
+// True if every floating-point number in `j` is finite and below 2^31 in magnitude. Settings
+// and counters are read with nlohmann's get<int>/get<int64_t>, which casts a float value, and
+// that cast is undefined for a value out of the target's range; no writer stores such a float.
+bool FloatsInIntRange(const nlohmann::json& j) {
+  if (j.is_number_float()) {
+    const double x = j.get<double>();
+    return std::isfinite(x) && std::fabs(x) < 2147483648.0;
+  }
+  if (j.is_structured()) {
+    for (const auto& element : j) {
+      if (!FloatsInIntRange(element)) return false;
+    }
+  }
+  return true;
+}
+
 Status ReadCheckpoint(const std::string& path, Checkpoint* checkpoint) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
@@ -145,6 +162,11 @@ Status ReadCheckpoint(const std::string& path, Checkpoint* checkpoint) {
   Checkpoint result;
   result.header = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
   if (result.header.is_discarded()) return Status::DataLoss(corrupt + "header is not JSON");
+  if (!result.header.is_object()) return Status::DataLoss(corrupt + "header is not an object");
+  if (!FloatsInIntRange(result.header)) {
+    return Status::DataLoss(corrupt + "header holds a number that is not finite or of magnitude "
+                                      "2^31 or more, which no setting takes");
+  }
   uint32_t count = 0;
   if (!r.Get(&count)) return Status::DataLoss(corrupt + "missing tensor count");
   for (uint32_t i = 0; i < count; ++i) {

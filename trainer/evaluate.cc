@@ -47,7 +47,12 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
                             " describes networks that cannot be built: " + valid.message());
   }
   ActorCritic agent(spec);
-  LANDER_RETURN_IF_ERROR(RestoreAgent(checkpoint, &agent));
+  try {
+    LANDER_RETURN_IF_ERROR(RestoreAgent(checkpoint, &agent));
+  } catch (const nlohmann::json::exception& e) {
+    return Status::DataLoss("checkpoint " + options.checkpoint +
+                            ": its network state does not read back: " + e.what());
+  }
 
   std::unique_ptr<VectorEnv> env;
   LANDER_RETURN_IF_ERROR(envs->Make(settings.env, 1, &env));

@@ -144,7 +144,9 @@ class TrainingRun {
   bool StopRequested() const { return stop_ != nullptr && stop_->load(); }
 
   // Prepare's parts.
+  // DATA_LOSS for a checkpoint whose state does not read back (RestoreStateFrom throws).
   Status RestoreFrom(const Checkpoint& resumed);
+  Status RestoreStateFrom(const Checkpoint& resumed);
   Status PrepareOutput();
 
   // Envs: (re-)makes and resets them, backing off while the server is unreachable. Sets
@@ -236,8 +238,17 @@ Status TrainingRun::Prepare() {
 
 // The algorithm's state, the counters, the solve and the history of a resumed run.
 Status TrainingRun::RestoreFrom(const Checkpoint& resumed) {
+  try {
+    return RestoreStateFrom(resumed);
+  } catch (const nlohmann::json::exception& e) {
+    return Status::DataLoss("checkpoint " + o_.resume_from +
+                            ": its training state does not read back: " + e.what());
+  }
+}
+
+Status TrainingRun::RestoreStateFrom(const Checkpoint& resumed) {
   LANDER_RETURN_IF_ERROR(algorithm_->Restore(resumed));
-  const nlohmann::json& counters = resumed.header["counters"];
+  const nlohmann::json& counters = resumed.header.at("counters");
   env_steps_ = counters.value("env_steps", int64_t{0});
   updates_ = counters.value("updates", int64_t{0});
   generation_ = counters.value("generation", int64_t{0});
@@ -247,7 +258,7 @@ Status TrainingRun::RestoreFrom(const Checkpoint& resumed) {
   result_->solved_at_wall_seconds = counters.value("solved_at_wall_seconds", 0.0);
   result_->solved = result_->solved_at_episode > 0;
   result_->validation_env_steps = counters.value("validation_env_steps", int64_t{0});
-  LANDER_RETURN_IF_ERROR(history_.FromJson(resumed.header["history"]));
+  LANDER_RETURN_IF_ERROR(history_.FromJson(resumed.header.at("history")));
   spdlog::info("resuming {} from {}: {} episodes, {} env steps, {} updates", o_.preset,
                o_.resume_from, history_.episodes().size(), env_steps_, updates_);
   return Status::Ok();

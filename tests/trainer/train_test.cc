@@ -184,6 +184,34 @@ TEST_F(TrainTest, ResumeFromACorruptCheckpointIsAClearError) {
   EXPECT_NE(s.message().find("bad.bin"), std::string::npos) << s.ToString();
 }
 
+// Found by fuzz_checkpoint: a resume whose header lacked "counters" read freed memory (const
+// operator[] on a missing key), and a non-object there threw out of Train.
+TEST_F(TrainTest, ResumeFromACheckpointWithoutItsCountersIsDataLoss) {
+  TrainResult r;
+  ASSERT_TRUE(Train(Tiny("run"), local_.get(), nullptr, nullptr, &r).ok());
+  Checkpoint good;
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &good).ok());
+  const std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>> breakages = {
+      {[](nlohmann::json& h) { h.erase("counters"); }, "does not read back"},
+      {[](nlohmann::json& h) { h["counters"] = 7; }, "does not read back"},
+      {[](nlohmann::json& h) { h["algorithm"] = "x"; }, "does not read back"},
+      {[](nlohmann::json& h) { h["history"] = nlohmann::json::array(); }, "history"},
+      {[](nlohmann::json& h) { h["fast"]["num_envs"] = 1e300; }, "magnitude 2^31"},
+  };
+  for (const auto& [breakage, expected] : breakages) {
+    Checkpoint bad = good;
+    breakage(bad.header);
+    const std::string path = (dir_ / "bad.bin").string();
+    ASSERT_TRUE(WriteCheckpoint(path, bad).ok());
+    TrainOptions o = Tiny();
+    o.resume_from = path;
+    TrainResult resumed;
+    const Status s = Train(o, local_.get(), nullptr, nullptr, &resumed);
+    EXPECT_EQ(s.code(), StatusCode::kDataLoss) << expected << ": " << s.ToString();
+    EXPECT_NE(s.message().find(expected), std::string::npos) << s.ToString();
+  }
+}
+
 // Found by fuzz_checkpoint: a layer kind outside LayerKind made Evaluate build a network with
 // a null layer (UBSan: member call on null pointer). Every description is checked first.
 TEST_F(TrainTest, EvalOfACheckpointWhoseNetworksCannotBeBuiltIsDataLoss) {
