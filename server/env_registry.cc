@@ -27,14 +27,7 @@ EnvRegistry::EnvRegistry(const ServerLimits& limits, ServerMetrics* metrics)
 
 EnvRegistry::~EnvRegistry() { StopReaper(); }
 
-void EnvRegistry::StopReaper() {
-  {
-    std::lock_guard<std::mutex> lock(reaper_mu_);
-    reaper_stop_ = true;
-  }
-  reaper_cv_.notify_all();
-  if (reaper_.joinable()) reaper_.join();
-}
+void EnvRegistry::StopReaper() { reaper_.Stop(); }
 
 void EnvRegistry::SetDisposer(std::function<void(std::shared_ptr<Vector>)> disposer) {
   disposer_ = std::move(disposer);
@@ -52,23 +45,12 @@ int64_t EnvRegistry::ToNanos(Clock::time_point t) {
 }
 
 void EnvRegistry::StartReaper() {
-  if (limits_.lease_timeout_seconds <= 0 || reaper_.joinable()) return;
-  reaper_ = std::thread([this] { ReaperLoop(); });
-}
-
-void EnvRegistry::ReaperLoop() {
+  if (limits_.lease_timeout_seconds <= 0) return;
   // Checking a few times per lease keeps the overshoot small without busy polling.
   const auto period =
       std::clamp(std::chrono::duration<double>(limits_.lease_timeout_seconds / 4.0),
                  std::chrono::duration<double>(0.01), std::chrono::duration<double>(1.0));
-  std::unique_lock<std::mutex> lock(reaper_mu_);
-  while (!reaper_stop_) {
-    reaper_cv_.wait_for(lock, period, [this] { return reaper_stop_; });
-    if (reaper_stop_) break;
-    lock.unlock();
-    ReapExpired(Clock::now());
-    lock.lock();
-  }
+  reaper_.Start(period, [this] { ReapExpired(Clock::now()); });
 }
 
 uint64_t EnvRegistry::NewHandleLocked() {

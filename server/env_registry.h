@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "server/completion.h"
+#include "server/periodic_task.h"
 #include "server/server_config.h"
 #include "server/server_metrics.h"
 #include "server/sim/env_batch.h"
@@ -117,7 +118,6 @@ class EnvRegistry {
   // Hands closed vectors to the disposer. REQUIRES: mu_ not held.
   void Dispose(std::vector<std::shared_ptr<Vector>>* closed);
   uint64_t NewHandleLocked();
-  void ReaperLoop();
 
   const ServerLimits limits_;
   ServerMetrics* const metrics_;
@@ -128,10 +128,7 @@ class EnvRegistry {
   std::unordered_map<std::string, int> envs_per_client_;  // guarded by mu_
   int envs_total_ = 0;                                    // guarded by mu_
 
-  std::mutex reaper_mu_;
-  std::condition_variable reaper_cv_;
-  bool reaper_stop_ = false;  // guarded by reaper_mu_
-  std::thread reaper_;
+  PeriodicTask reaper_;  // declared last: stopped before the members its task uses go
 };
 
 }  // namespace lander::server

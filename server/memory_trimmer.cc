@@ -9,16 +9,7 @@
 namespace lander::server {
 
 MemoryTrimmer::MemoryTrimmer(std::chrono::duration<double> period) {
-  if (period.count() > 0) thread_ = std::thread([this, period] { Loop(period); });
-}
-
-MemoryTrimmer::~MemoryTrimmer() {
-  {
-    std::lock_guard lock(mu_);
-    stop_ = true;
-  }
-  cv_.notify_all();
-  if (thread_.joinable()) thread_.join();
+  if (period.count() > 0) task_.Start(period, [] { TrimNow(); });
 }
 
 bool MemoryTrimmer::TrimNow() {
@@ -27,15 +18,6 @@ bool MemoryTrimmer::TrimNow() {
 #else
   return false;  // other allocators return memory on their own terms
 #endif
-}
-
-void MemoryTrimmer::Loop(std::chrono::duration<double> period) {
-  std::unique_lock lock(mu_);
-  while (!cv_.wait_for(lock, period, [this] { return stop_; })) {
-    lock.unlock();
-    TrimNow();
-    lock.lock();
-  }
 }
 
 }  // namespace lander::server

@@ -9,15 +9,14 @@
 // Every `period` the trimmer's own thread calls malloc_trim(0), which releases the free pages
 // of every arena, so no request waits for it.
 //
-// Thread-safety: construct and destroy on one thread; nothing else to call.
+// Thread-safety: construct and destroy on one thread; TrimNow from any.
 
 #ifndef LANDER_SERVER_MEMORY_TRIMMER_H_
 #define LANDER_SERVER_MEMORY_TRIMMER_H_
 
 #include <chrono>
-#include <condition_variable>
-#include <mutex>
-#include <thread>
+
+#include "server/periodic_task.h"
 
 namespace lander::server {
 
@@ -25,21 +24,12 @@ class MemoryTrimmer {
  public:
   // A period <= 0 starts nothing (trimming off).
   explicit MemoryTrimmer(std::chrono::duration<double> period);
-  ~MemoryTrimmer();  // stops and joins the thread
-
-  MemoryTrimmer(const MemoryTrimmer&) = delete;
-  MemoryTrimmer& operator=(const MemoryTrimmer&) = delete;
 
   // Releases free heap pages now; returns whether any memory went back. Any thread.
   static bool TrimNow();
 
  private:
-  void Loop(std::chrono::duration<double> period);
-
-  std::mutex mu_;
-  std::condition_variable cv_;
-  bool stop_ = false;  // guarded by mu_
-  std::thread thread_;
+  PeriodicTask task_;  // stopped and joined on destruction
 };
 
 }  // namespace lander::server

@@ -164,8 +164,9 @@ Status ReadCheckpoint(const std::string& path, Checkpoint* checkpoint) {
   if (result.header.is_discarded()) return Status::DataLoss(corrupt + "header is not JSON");
   if (!result.header.is_object()) return Status::DataLoss(corrupt + "header is not an object");
   if (!FloatsInIntRange(result.header)) {
-    return Status::DataLoss(corrupt + "header holds a number that is not finite or of magnitude "
-                                      "2^31 or more, which no setting takes");
+    return Status::DataLoss(corrupt +
+                            "header holds a number that is not finite or of magnitude "
+                            "2^31 or more, which no setting takes");
   }
   uint32_t count = 0;
   if (!r.Get(&count)) return Status::DataLoss(corrupt + "missing tensor count");

@@ -192,8 +192,7 @@ int main(int argc, char** argv) {
       ->check(lander::cli::ListenAddress(/*allow_empty=*/true));
   load_cmd
       ->add_option_function<std::string>(
-          "--request",
-          [&load](const std::string& kind) { load.rpc_floor = kind == "spec"; },
+          "--request", [&load](const std::string& kind) { load.rpc_floor = kind == "spec"; },
           "What each round trip sends: step (the vector, random actions) or spec (an "
           "in-session GetSpec: the same round trips without physics, the RPC floor)")
       ->check(CLI::IsMember({"step", "spec"}))

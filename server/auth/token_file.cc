@@ -61,8 +61,8 @@ std::string ApplyOption(std::string_view option, TokenEntry* entry, std::set<std
     int n = 0;
     const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), n);
     if (ec != std::errc() || end != value.data() + value.size() || n < 1 || n > kMaxEnvsLimit) {
-      return "max_envs wants a whole number from 1 to " + std::to_string(kMaxEnvsLimit) +
-             ", got " + Shown(value);
+      return "max_envs wants a whole number from 1 to " + std::to_string(kMaxEnvsLimit) + ", got " +
+             Shown(value);
     }
     entry->max_envs = n;
     return "";

@@ -219,7 +219,8 @@ TEST_F(CliTest, LoadRpcFloorSendsGetSpecInsteadOfSteps) {
 TEST_F(CliTest, LoadCountsRefusedRequestsByCodeAndFails) {
   // Three vectors of 600 envs exceed the default per-client quota (1,024 envs): at least
   // one Make is refused, and the run says so and exits non-zero.
-  const RunResult run = RunClient(Server() + " --client-id load-quota-test load --sessions 3"
+  const RunResult run = RunClient(Server() +
+                                  " --client-id load-quota-test load --sessions 3"
                                   " --envs 600 --seconds 0.3 --settle-seconds 5");
   EXPECT_NE(run.exit_code, 0) << run.out;
   EXPECT_NE(run.out.find("request errors: RESOURCE_EXHAUSTED"), std::string::npos) << run.out;

@@ -87,8 +87,8 @@ TEST(ListenAddressTest, LoopbackAndUnixAreLoopbackEverythingElseIsNot) {
     ASSERT_TRUE(ParseListenAddress(text, &a).ok()) << text;
     EXPECT_TRUE(a.loopback) << text;
   }
-  for (const char* text : {"0.0.0.0:50051", "[::]:50051", "10.0.0.5:1", "lander-server:50051",
-                           "128.0.0.1:5"}) {
+  for (const char* text :
+       {"0.0.0.0:50051", "[::]:50051", "10.0.0.5:1", "lander-server:50051", "128.0.0.1:5"}) {
     ASSERT_TRUE(ParseListenAddress(text, &a).ok()) << text;
     EXPECT_FALSE(a.loopback) << text;
   }
@@ -96,9 +96,8 @@ TEST(ListenAddressTest, LoopbackAndUnixAreLoopbackEverythingElseIsNot) {
 
 TEST(ListenAddressTest, PortsOutsideTheRangeAreRefused) {
   ListenAddress a;
-  for (const char* text : {"127.0.0.1:99999", "127.0.0.1:65536", "127.0.0.1:-1",
-                           "127.0.0.1:", "127.0.0.1:http", "127.0.0.1", "127.0.0.1:5x",
-                           ":50051", "[::1:50051"}) {
+  for (const char* text : {"127.0.0.1:99999", "127.0.0.1:65536", "127.0.0.1:-1", "127.0.0.1:",
+                           "127.0.0.1:http", "127.0.0.1", "127.0.0.1:5x", ":50051", "[::1:50051"}) {
     const Status status = ParseListenAddress(text, &a);
     EXPECT_EQ(status.code(), StatusCode::kInvalidArgument) << text;
     EXPECT_NE(status.message().find("--listen"), std::string::npos) << status.message();

@@ -41,7 +41,7 @@ TEST(MemoryTrimmerTest, FreedHeapBelowALiveBlockGoesBackToTheOs) {
   // stays allocated and pins the top of the heap, as a live env's world does in the server.
   constexpr size_t kBlock = 64 * 1024;
   constexpr int kBlocks = 2048;  // 128 MiB
-  std::vector<std::unique_ptr<char[]>> blocks;
+  std::vector<std::unique_ptr<char[]> > blocks;
   for (int i = 0; i < kBlocks; ++i) {
     blocks.push_back(std::make_unique<char[]>(kBlock));
     std::memset(blocks.back().get(), 1, kBlock);

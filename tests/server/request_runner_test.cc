@@ -7,6 +7,8 @@
 // request path (runner, registry, pool, completions) is checked for races without the gRPC
 // reactor around it (Debian's gRPC is not built with ThreadSanitizer).
 
+#include "server/request_runner.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -19,7 +21,6 @@
 
 #include "lander/v1/lander.pb.h"
 #include "server/env_registry.h"
-#include "server/request_runner.h"
 #include "server/sim/worker_pool.h"
 #include "tests/support/recorded_completion.h"
 
@@ -64,7 +65,8 @@ struct Fixture {
 };
 
 // One session's life: Make (seeded; with render, frames on), Reset, `steps` Steps with
-// actions that follow from the seed, a Render if asked, Close. Returns a hash of everything the replies held.
+// actions that follow from the seed, a Render if asked, Close. Returns a hash of everything the
+// replies held.
 uint64_t RunSession(RequestRunner* runner, const Caller& caller, int num_envs, uint64_t seed,
                     int steps, bool render) {
   Hash hash;
@@ -131,8 +133,8 @@ TEST(RequestRunnerConcurrencyTest, ParallelSessionsGetTheRepliesOfASessionAlone)
   auto renders = [](int t) { return t < 2; };
   std::vector<uint64_t> alone(kThreads);
   for (int t = 0; t < kThreads; ++t) {
-    alone[t] = RunSession(&f.runner, Caller{.client_id = clients[t % 2]}, envs_of(t), t % 4,
-                          kSteps, renders(t));
+    alone[t] = RunSession(&f.runner, Caller{.client_id = clients[t % 2]}, envs_of(t), t % 4, kSteps,
+                          renders(t));
   }
   EXPECT_NE(alone[0], alone[2]) << "seeds 0 and 2 gave the same replies: the hash sees nothing";
   std::vector<std::vector<uint64_t>> together(kThreads);
@@ -142,8 +144,7 @@ TEST(RequestRunnerConcurrencyTest, ParallelSessionsGetTheRepliesOfASessionAlone)
       for (int round = 0; round < 3; ++round) {
         const Caller caller{.client_id = clients[t % 2],
                             .session_id = static_cast<uint64_t>(100 * t + round + 1)};
-        together[t].push_back(
-            RunSession(&f.runner, caller, envs_of(t), t % 4, kSteps, renders(t)));
+        together[t].push_back(RunSession(&f.runner, caller, envs_of(t), t % 4, kSteps, renders(t)));
       }
     });
   }
@@ -156,8 +157,8 @@ TEST(RequestRunnerConcurrencyTest, ParallelSessionsGetTheRepliesOfASessionAlone)
 
 // A step on a vector that another thread may close at any moment: it either runs or is
 // refused with the registry's status; it never completes twice or with a server fault.
-void StepUntilRefused(RequestRunner* runner, const Caller& caller, uint64_t vector_id,
-                      int num_envs, std::atomic<int>* refused) {
+void StepUntilRefused(RequestRunner* runner, const Caller& caller, uint64_t vector_id, int num_envs,
+                      std::atomic<int>* refused) {
   auto refuse = [&](const Status& status) {
     EXPECT_TRUE(status.code() == StatusCode::kNotFound ||
                 status.code() == StatusCode::kFailedPrecondition)

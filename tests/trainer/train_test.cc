@@ -69,6 +69,22 @@ class TrainTest : public ::testing::Test {
     }
   }
 
+  using Breakages = std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>>;
+  // For each (breakage of the header, expected message): writes `good` with the header so
+  // broken and expects `read(path)` to refuse it with DATA_LOSS and that message.
+  void ExpectDataLoss(const Checkpoint& good, const Breakages& breakages,
+                      const std::function<Status(const std::string&)>& read) {
+    for (const auto& [breakage, expected] : breakages) {
+      Checkpoint bad = good;
+      breakage(bad.header);
+      const std::string path = (dir_ / "bad.bin").string();
+      ASSERT_TRUE(WriteCheckpoint(path, bad).ok());
+      const Status s = read(path);
+      EXPECT_EQ(s.code(), StatusCode::kDataLoss) << expected << ": " << s.ToString();
+      EXPECT_NE(s.message().find(expected), std::string::npos) << s.ToString();
+    }
+  }
+
   fs::path dir_;
   std::unique_ptr<EnvFactory> local_;
   std::ostringstream sink_;
@@ -191,25 +207,20 @@ TEST_F(TrainTest, ResumeFromACheckpointWithoutItsCountersIsDataLoss) {
   ASSERT_TRUE(Train(Tiny("run"), local_.get(), nullptr, nullptr, &r).ok());
   Checkpoint good;
   ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &good).ok());
-  const std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>> breakages = {
-      {[](nlohmann::json& h) { h.erase("counters"); }, "does not read back"},
-      {[](nlohmann::json& h) { h["counters"] = 7; }, "does not read back"},
-      {[](nlohmann::json& h) { h["algorithm"] = "x"; }, "does not read back"},
-      {[](nlohmann::json& h) { h["history"] = nlohmann::json::array(); }, "history"},
-      {[](nlohmann::json& h) { h["fast"]["num_envs"] = 1e300; }, "magnitude 2^31"},
-  };
-  for (const auto& [breakage, expected] : breakages) {
-    Checkpoint bad = good;
-    breakage(bad.header);
-    const std::string path = (dir_ / "bad.bin").string();
-    ASSERT_TRUE(WriteCheckpoint(path, bad).ok());
-    TrainOptions o = Tiny();
-    o.resume_from = path;
-    TrainResult resumed;
-    const Status s = Train(o, local_.get(), nullptr, nullptr, &resumed);
-    EXPECT_EQ(s.code(), StatusCode::kDataLoss) << expected << ": " << s.ToString();
-    EXPECT_NE(s.message().find(expected), std::string::npos) << s.ToString();
-  }
+  ExpectDataLoss(good,
+                 {
+                     {[](nlohmann::json& h) { h.erase("counters"); }, "does not read back"},
+                     {[](nlohmann::json& h) { h["counters"] = 7; }, "does not read back"},
+                     {[](nlohmann::json& h) { h["algorithm"] = "x"; }, "does not read back"},
+                     {[](nlohmann::json& h) { h["history"] = nlohmann::json::array(); }, "history"},
+                     {[](nlohmann::json& h) { h["fast"]["num_envs"] = 1e300; }, "magnitude 2^31"},
+                 },
+                 [&](const std::string& path) {
+                   TrainOptions o = Tiny();
+                   o.resume_from = path;
+                   TrainResult resumed;
+                   return Train(o, local_.get(), nullptr, nullptr, &resumed);
+                 });
 }
 
 // Found by fuzz_checkpoint: a layer kind outside LayerKind made Evaluate build a network with
@@ -219,25 +230,25 @@ TEST_F(TrainTest, EvalOfACheckpointWhoseNetworksCannotBeBuiltIsDataLoss) {
   ASSERT_TRUE(Train(Tiny("run"), local_.get(), nullptr, nullptr, &r).ok());
   Checkpoint good;
   ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &good).ok());
-  const std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>> breakages = {
-      {[](nlohmann::json& p) { p["critic"][2]["kind"] = 5; }, "unknown kind 5"},
-      {[](nlohmann::json& p) { p["actor"][2]["in"] = 31; }, "takes 31 features, but 32"},
-      {[](nlohmann::json& p) { p["actor"][4]["out"] = 3; }, "ends in 3 outputs, not 4"},
-      {[](nlohmann::json& p) { p["critic"][0]["out"] = 1 << 20; }, "not 1..4096"},
-      {[](nlohmann::json& p) { p["observation_size"] = 9; }, "observation size 9"},
-      {[](nlohmann::json& p) { p["actor"] = nlohmann::json::array(); }, "has no layers"},
+  auto policy = [](std::function<void(nlohmann::json&)> f) {
+    return [f](nlohmann::json& h) { f(h["policy"]); };
   };
-  for (const auto& [breakage, expected] : breakages) {
-    Checkpoint bad = good;
-    breakage(bad.header["policy"]);
-    const std::string path = (dir_ / "bad.bin").string();
-    ASSERT_TRUE(WriteCheckpoint(path, bad).ok());
-    EvalResult result;
-    const Status s = Evaluate({.checkpoint = path, .episodes = 1, .out = &sink_}, local_.get(),
-                              &result);
-    EXPECT_EQ(s.code(), StatusCode::kDataLoss) << expected << ": " << s.ToString();
-    EXPECT_NE(s.message().find(expected), std::string::npos) << s.ToString();
-  }
+  ExpectDataLoss(
+      good,
+      {
+          {policy([](nlohmann::json& p) { p["critic"][2]["kind"] = 5; }), "unknown kind 5"},
+          {policy([](nlohmann::json& p) { p["actor"][2]["in"] = 31; }),
+           "takes 31 features, but 32"},
+          {policy([](nlohmann::json& p) { p["actor"][4]["out"] = 3; }), "ends in 3 outputs, not 4"},
+          {policy([](nlohmann::json& p) { p["critic"][0]["out"] = 1 << 20; }), "not 1..4096"},
+          {policy([](nlohmann::json& p) { p["observation_size"] = 9; }), "observation size 9"},
+          {policy([](nlohmann::json& p) { p["actor"] = nlohmann::json::array(); }),
+           "has no layers"},
+      },
+      [&](const std::string& path) {
+        EvalResult result;
+        return Evaluate({.checkpoint = path, .episodes = 1, .out = &sink_}, local_.get(), &result);
+      });
 }
 
 TEST_F(TrainTest, RecoversFromAnEnvFailureByDiscardingThePartialRollout) {
