@@ -6,6 +6,8 @@
 #include <openssl/sha.h>
 #include <spdlog/spdlog.h>
 
+#include "server/sim/cli_checks.h"
+
 namespace lander::server {
 
 void AddSecurityFlags(CLI::App* app, SecurityFlags* flags) {
@@ -17,7 +19,7 @@ void AddSecurityFlags(CLI::App* app, SecurityFlags* flags) {
                   "PEM CA bundle: clients must present a certificate it signed (mutual TLS)");
   app->add_option("--tls-refresh-seconds", flags->tls.refresh_seconds,
                   "How often the TLS files are checked for changes")
-      ->check(CLI::Range(1u, 86400u))
+      ->check(lander::cli::Between(1u, 86400u))
       ->capture_default_str();
   app->add_option("--auth-tokens", flags->auth_tokens,
                   "Token file: lines '<sha256-hex-of-token> <client-id> [max_envs=N] "

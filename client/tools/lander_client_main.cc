@@ -163,28 +163,28 @@ int main(int argc, char** argv) {
       "errors and the server's memory");
   lander::LoadOptions load;
   load_cmd->add_option("--sessions", load.sessions, "Concurrent session streams")
-      ->check(CLI::Range(1, 100000))
+      ->check(lander::cli::Between(1, 100000))
       ->capture_default_str();
   load_cmd->add_option("--envs", load.envs, "Envs in each session's vector")
-      ->check(CLI::Range(1, 100000))
+      ->check(lander::cli::Between(1, 100000))
       ->capture_default_str();
   load_cmd->add_option("--seconds", load.seconds, "Stepping time")
-      ->check(CLI::Range(0.001, 86400.0))
+      ->check(lander::cli::Between(0.001, 86400.0))
       ->capture_default_str();
   load_cmd->add_option("--connections", load.connections, "TCP connections the streams share")
-      ->check(CLI::Range(1, 1024))
+      ->check(lander::cli::Between(1, 1024))
       ->capture_default_str();
   load_cmd
       ->add_option(
           "--churn", load.churn,
           "Share of stream lives cut short mid-request (0..1); > 0: every life lasts a random "
           "time, then the slot reconnects")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(lander::cli::Between(0.0, 1.0))
       ->capture_default_str();
   load_cmd
       ->add_option("--churn-mean-seconds", load.churn_mean_seconds,
                    "Mean life of a stream with churn (uniform in (0, 2x))")
-      ->check(CLI::Range(0.001, 86400.0))
+      ->check(lander::cli::Between(0.001, 86400.0))
       ->capture_default_str();
   load_cmd
       ->add_option("--metrics", load.metrics,
@@ -198,14 +198,14 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"step", "spec"}))
       ->default_str("step");
   load_cmd->add_option("--sample-every", load.sample_every, "Seconds between metric samples")
-      ->check(CLI::Range(0.05, 3600.0))
+      ->check(lander::cli::Between(0.05, 3600.0))
       ->capture_default_str();
   load_cmd->add_option("--samples-csv", load.samples_csv, "Also write every sample to this CSV")
       ->check(lander::cli::OutputFile());
   load_cmd
       ->add_option("--settle-seconds", load.settle_seconds,
                    "After the run, how long the server gets to free every env")
-      ->check(CLI::Range(0.0, 3600.0))
+      ->check(lander::cli::Between(0.0, 3600.0))
       ->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
