@@ -27,6 +27,16 @@ std::unique_ptr<LocalVectorEnv> Make(int n, AutoresetMode mode, WorkerPool* pool
   return env;
 }
 
+// A discrete NEXT_STEP vector of n envs whose spec carries `seed` (no reset yet).
+std::unique_ptr<LocalVectorEnv> MakeSeeded(int n, uint64_t seed) {
+  VectorEnvSpec spec;
+  spec.num_envs = n;
+  spec.seed = seed;
+  std::unique_ptr<LocalVectorEnv> env;
+  EXPECT_TRUE(LocalVectorEnv::Create(spec, nullptr, &env).ok());
+  return env;
+}
+
 Observation Row(const std::vector<float>& obs, int i) {
   Observation o;
   for (int k = 0; k < kObservationSize; ++k) o[k] = obs[i * kObservationSize + k];
@@ -51,11 +61,8 @@ TEST(VectorEnvTest, EnvIGetsSeedPlusI) {
 }
 
 TEST(VectorEnvTest, SpecSeedSeedsTheFirstUnseededReset) {
-  VectorEnvSpec spec;
-  spec.num_envs = 2;
-  spec.seed = 40;
-  std::unique_ptr<LocalVectorEnv> vec;
-  ASSERT_TRUE(LocalVectorEnv::Create(spec, nullptr, &vec).ok());
+  auto vec = MakeSeeded(2, 40);
+  ASSERT_TRUE(vec);
   VectorStep out;
   ASSERT_TRUE(vec->Reset({}, &out).ok());
   LunarLander single(EnvOptions{});
@@ -65,11 +72,8 @@ TEST(VectorEnvTest, SpecSeedSeedsTheFirstUnseededReset) {
 // Found by fuzz_vector_env: a first reset whose mask left env 1 out used up the spec's seed,
 // so env 1's own first reset drew OS entropy and two identical vectors diverged.
 TEST(VectorEnvTest, SpecSeedSeedsEachEnvsFirstResetEvenAfterAMaskedOne) {
-  VectorEnvSpec spec;
-  spec.num_envs = 2;
-  spec.seed = 40;
-  std::unique_ptr<LocalVectorEnv> vec;
-  ASSERT_TRUE(LocalVectorEnv::Create(spec, nullptr, &vec).ok());
+  auto vec = MakeSeeded(2, 40);
+  ASSERT_TRUE(vec);
   VectorStep out;
   ResetArgs only_env_0;
   only_env_0.mask = {1, 0};
@@ -79,8 +83,6 @@ TEST(VectorEnvTest, SpecSeedSeedsEachEnvsFirstResetEvenAfterAMaskedOne) {
   EXPECT_EQ(Row(out.observations, 1), single.Reset(41));
 }
 
-// Steps env 0 of a vector with main-engine-off actions until it crashes, returning the step
-// results in order; the vector's other envs idle.
 TEST(VectorEnvTest, NextStepModeResetsOnTheFollowingStep) {
   auto vec = Make(2, AutoresetMode::kNextStep);
   LunarLander single(EnvOptions{});
