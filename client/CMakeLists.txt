@@ -11,6 +11,7 @@ target_link_libraries(lander_metrics_scrape PUBLIC lander_sim)
 add_library(lander_client
   channel.cc
   security.cc
+  journal.cc
   lander_client.cc
   remote_vector_env.cc
   session.cc

@@ -60,6 +60,10 @@ struct ChannelConfig {
   // derives it. Needed for an address list from SpreadTargets, whose "host" is the list
   // itself: give it TargetHostName() of the name that was spread.
   std::string tls_server_name;
+  // For the RemoteVectorEnvs a program makes on this config's channels: journal them and
+  // rebuild them on a fault (ResumeOptions::enabled, client/remote_vector_env.h). Not a
+  // property of the channel itself; lander-client's --no-resume clears it.
+  bool resume = true;
 };
 
 // Never fails: a bad target gives a channel whose calls fail with UNAVAILABLE.

@@ -95,4 +95,10 @@ Status Session::Finish() {
   return broken_;
 }
 
+void Session::Abandon() {
+  if (finished_) return;
+  context_.TryCancel();
+  (void)Finish();
+}
+
 }  // namespace lander

@@ -66,6 +66,9 @@ class Session {
   // Half-closes, reads and discards pending responses, and returns the stream's final
   // status (OK after a clean end). Idempotent.
   Status Finish();
+  // Cancels the call and finishes it without waiting for the server: for a session being
+  // replaced, whose pending requests are re-sent elsewhere. Idempotent.
+  void Abandon();
 
  private:
   // Collects the final status of a stream that failed a read or write and makes it sticky.

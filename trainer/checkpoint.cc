@@ -203,4 +203,39 @@ Status RestoreTensor(const Checkpoint& checkpoint, const std::string& name,
   return Status::Ok();
 }
 
+namespace {
+
+nlohmann::json WithoutWallClock(nlohmann::json header) {
+  if (header.contains("counters") && header["counters"].is_object()) {
+    header["counters"].erase("wall_seconds");
+    header["counters"].erase("solved_at_wall_seconds");
+  }
+  return header;
+}
+
+}  // namespace
+
+Status CompareCheckpoints(const Checkpoint& a, const Checkpoint& b) {
+  const nlohmann::json ha = WithoutWallClock(a.header), hb = WithoutWallClock(b.header);
+  if (ha != hb) {
+    const nlohmann::json patch = nlohmann::json::diff(ha, hb);
+    return Status::FailedPrecondition("headers differ (apart from wall-clock fields): " +
+                                      patch.dump().substr(0, 400));
+  }
+  for (const auto& [name, tensor] : a.tensors) {
+    const auto other = b.tensors.find(name);
+    if (other == b.tensors.end()) return Status::FailedPrecondition("tensor " + name + " missing");
+    const nn::Matrix<float>& t = other->second;
+    if (t.rows() != tensor.rows() || t.cols() != tensor.cols() ||
+        std::memcmp(t.data(), tensor.data(), sizeof(float) * tensor.size()) != 0) {
+      return Status::FailedPrecondition("tensor " + name + " differs");
+    }
+  }
+  if (a.tensors.size() != b.tensors.size()) {
+    return Status::FailedPrecondition("tensor counts differ: " + std::to_string(a.tensors.size()) +
+                                      " vs " + std::to_string(b.tensors.size()));
+  }
+  return Status::Ok();
+}
+
 }  // namespace lander::trainer

@@ -49,6 +49,11 @@ Status ReadCheckpoint(const std::string& path, Checkpoint* checkpoint);
 // NOT_FOUND if it is missing, FAILED_PRECONDITION on a shape mismatch.
 Status RestoreTensor(const Checkpoint& checkpoint, const std::string& name, nn::Matrix<float>* out);
 
+// Compares two checkpoints for `lander-train compare`: every tensor bit for bit and the JSON
+// header with its wall-clock fields (counters.wall_seconds, counters.solved_at_wall_seconds)
+// left out. OK if they match; FAILED_PRECONDITION naming the first difference otherwise.
+Status CompareCheckpoints(const Checkpoint& a, const Checkpoint& b);
+
 }  // namespace lander::trainer
 
 #endif  // LANDER_TRAINER_CHECKPOINT_H_

@@ -3,6 +3,7 @@
 #include "trainer/envs.h"
 
 #include <algorithm>
+#include <chrono>
 
 #include "client/channel.h"
 #include "client/remote_vector_env.h"
@@ -142,39 +143,41 @@ class RemoteEnvFactory final : public EnvFactory {
     const int streams =
         std::clamp(config_.streams > 0 ? config_.streams : static_cast<int>(config_.servers.size()),
                    1, num_envs);
-    // Fresh channels each time: after a server restart the old ones may sit in backoff. Stream k
-    // goes to server k mod S; with --round-robin, the streams of one server name are spread
-    // over its replicas by SpreadTargets (resolved anew here, so a replica that went away is
-    // left out when the envs are re-made).
-    const int servers = static_cast<int>(config_.servers.size());
-    std::vector<std::vector<std::string>> targets(servers);
-    for (int i = 0; i < servers; ++i) {
-      const int streams_here = streams / servers + (i < streams % servers ? 1 : 0);
-      targets[i] = config_.round_robin
-                       ? SpreadTargets(config_.servers[i], std::max(streams_here, 1))
-                       : std::vector<std::string>(std::max(streams_here, 1), config_.servers[i]);
-    }
+    // Fresh channels each time: after a server restart the old ones may sit in backoff.
+    const std::vector<ChannelConfig> slots =
+        SlotConfigs(std::max(streams, static_cast<int>(config_.servers.size())));
     std::vector<std::unique_ptr<RemoteVectorEnv>> shards;
     for (int k = 0; k < streams; ++k) {
       const int n = num_envs / streams + (k < num_envs % streams ? 1 : 0);
-      ChannelConfig channel_config;
-      channel_config.target = targets[k % servers][k / servers];
-      // A target SpreadTargets left as it was (an address list, a unix socket) still gets
-      // gRPC's round-robin when asked for; a rotated list wants pick_first.
-      const std::string& server = config_.servers[k % servers];
-      channel_config.round_robin = config_.round_robin && channel_config.target == server;
-      // A spread address list verifies TLS against the name it was resolved from.
-      if (channel_config.target != server) channel_config.tls_server_name = TargetHostName(server);
-      channel_config.client_id = config_.client_id;
-      channel_config.security = config_.security;
-      channel_config.connection_index = k;
+      ResumeOptions resume;
+      resume.enabled = config_.resume;
+      resume.timeout =
+          std::chrono::milliseconds(static_cast<int64_t>(config_.resume_timeout_seconds * 1000.0));
+      resume.counters = counters_;
+      // A rebuild's attempt a goes to slot k + a: the same server first (it may be back, or
+      // a list with failover), then the next ones, so a dead replica costs one attempt.
+      resume.reconnect = [slots, k](int attempt) {
+        ChannelConfig c = slots[static_cast<size_t>(k + attempt) % slots.size()];
+        c.connection_index = k;
+        return CreateLanderChannel(c);
+      };
       std::unique_ptr<RemoteVectorEnv> shard;
-      LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(CreateLanderChannel(channel_config),
-                                                     SameStepSpec(options, n), &shard));
+      LANDER_RETURN_IF_ERROR(
+          RemoteVectorEnv::Create(resume.reconnect(0), SameStepSpec(options, n), resume, &shard));
       shards.push_back(std::move(shard));
     }
     *out = std::make_unique<ShardedRemoteEnv>(SameStepSpec(options, num_envs), std::move(shards));
     return Status::Ok();
+  }
+
+  EnvRecovery Recovery() const override {
+    EnvRecovery r;
+    r.rebuilds = counters_->rebuilds.load();
+    r.moves = counters_->moves.load();
+    r.replayed_steps = counters_->replayed_steps.load();
+    r.failures = counters_->failures.load();
+    r.rebuild_seconds = static_cast<double>(counters_->rebuild_micros.load()) / 1e6;
+    return r;
   }
 
   std::string Describe() const override {
@@ -187,7 +190,37 @@ class RemoteEnvFactory final : public EnvFactory {
   }
 
  private:
+  // The channel of each of `count` slots: slot k goes to server k mod S; with
+  // --round-robin, the slots of one server name are spread over its replicas by
+  // SpreadTargets (resolved anew on each Make, so a replica that went away is left out).
+  std::vector<ChannelConfig> SlotConfigs(int count) const {
+    const int servers = static_cast<int>(config_.servers.size());
+    std::vector<std::vector<std::string>> targets(servers);
+    for (int i = 0; i < servers; ++i) {
+      const int here = std::max(count / servers + (i < count % servers ? 1 : 0), 1);
+      targets[i] = config_.round_robin ? SpreadTargets(config_.servers[i], here)
+                                       : std::vector<std::string>(here, config_.servers[i]);
+    }
+    std::vector<ChannelConfig> slots;
+    for (int k = 0; k < count; ++k) {
+      ChannelConfig c;
+      c.target = targets[k % servers][k / servers];
+      // A target SpreadTargets left as it was (an address list, a unix socket) still gets
+      // gRPC's round-robin when asked for; a rotated list wants pick_first.
+      const std::string& server = config_.servers[k % servers];
+      c.round_robin = config_.round_robin && c.target == server;
+      // A spread address list verifies TLS against the name it was resolved from.
+      if (c.target != server) c.tls_server_name = TargetHostName(server);
+      c.client_id = config_.client_id;
+      c.security = config_.security;
+      c.connection_index = k;
+      slots.push_back(std::move(c));
+    }
+    return slots;
+  }
+
   RemoteEnvConfig config_;
+  std::shared_ptr<RecoveryCounters> counters_ = std::make_shared<RecoveryCounters>();
 };
 
 }  // namespace

@@ -12,6 +12,7 @@
 #ifndef LANDER_TRAINER_ENVS_H_
 #define LANDER_TRAINER_ENVS_H_
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,6 +23,15 @@
 
 namespace lander::trainer {
 
+// What the remote envs' rebuilds have done so far (client/remote_vector_env.h, resume).
+struct EnvRecovery {
+  int64_t rebuilds = 0;        // vectors rebuilt on a new session, moves included
+  int64_t moves = 0;           // rebuilds that left a draining server
+  int64_t replayed_steps = 0;  // actions those rebuilds replayed
+  int64_t failures = 0;        // faults a rebuild could not cure (the trainer re-made its envs)
+  double rebuild_seconds = 0;  // time from the faults to their rebuilt vectors, summed
+};
+
 class EnvFactory {
  public:
   virtual ~EnvFactory() = default;
@@ -29,6 +39,8 @@ class EnvFactory {
   virtual Status Make(const EnvOptions& options, int num_envs, std::unique_ptr<VectorEnv>* out) = 0;
   // For logs: "in-process (2 threads)", "127.0.0.1:50051 (4 streams)".
   virtual std::string Describe() const = 0;
+  // Totals over every env this factory has made; zero for in-process envs.
+  virtual EnvRecovery Recovery() const { return {}; }
 };
 
 // `threads` <= 0: one per core.
@@ -46,6 +58,12 @@ struct RemoteEnvConfig {
   std::string client_id;
   // TLS and token of every channel (client/security.h loads it from the flags).
   ChannelSecurity security;
+  // Journal the envs and rebuild them on a fault (on the same server or the next one of
+  // `servers` / of the addresses a name resolves to), so that a fault a rebuild can cure
+  // never reaches the training loop. Off: today's re-make of all envs on a fault.
+  bool resume = true;
+  // Bound on one rebuild, retries included; past it the fault reaches the training loop.
+  double resume_timeout_seconds = 30;
 };
 
 std::unique_ptr<EnvFactory> MakeRemoteEnvFactory(const RemoteEnvConfig& config);

@@ -18,6 +18,7 @@
 
 #include "client/security_flags.h"
 #include "server/sim/cli_checks.h"
+#include "trainer/checkpoint.h"
 #include "trainer/evaluate.h"
 #include "trainer/ppo_flags.h"
 #include "trainer/push.h"
@@ -47,6 +48,7 @@ struct EnvSourceFlags {
   std::vector<std::string> servers;
   int streams = 0;
   bool round_robin = false;
+  bool no_resume = false;
   bool local = false;
   int local_threads = 0;
   lander::SecurityFiles security;
@@ -62,6 +64,9 @@ struct EnvSourceFlags {
         ->check(lander::cli::Between(0, 10000));
     app->add_flag("--round-robin", round_robin,
                   "spread the streams of each --server over every address its name resolves to");
+    app->add_flag("--no-resume", no_resume,
+                  "do not journal the remote envs: a server fault costs the rollout in progress "
+                  "(the envs are re-made) instead of a rebuild on the same or another server");
     app->add_flag("--local", local, "simulate in-process instead of using a server");
     app->add_option("--local-threads", local_threads, "threads for --local (0 = one per core)")
         ->check(lander::cli::Between(0, 1024));
@@ -78,6 +83,7 @@ struct EnvSourceFlags {
     if (!servers.empty()) config.servers = servers;
     config.streams = streams;
     config.round_robin = round_robin;
+    config.resume = !no_resume;
     *out = MakeRemoteEnvFactory(config);
     return Status::Ok();
   }
@@ -184,7 +190,9 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
           << " solved_at_env_steps=" << result.solved_at_env_steps
           << " solved_at_wall_seconds=" << result.solved_at_wall_seconds
           << " wall_seconds=" << result.wall_seconds << " mean100=" << result.mean100
-          << " env_failures=" << result.env_failures
+          << " env_failures=" << result.env_failures << " env_rebuilds=" << result.recovery.rebuilds
+          << " env_rebuild_failures=" << result.recovery.failures
+          << " env_replayed_steps=" << result.recovery.replayed_steps
           << " validation_env_steps=" << result.validation_env_steps;
   if (const lander::trainer::ValidationRow* best = result.history.BestValidation()) {
     summary << " best_validation=" << best->mean << " best_at_env_steps=" << best->env_steps;
@@ -230,6 +238,18 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
               << "/{episodes,updates}.csv  Plot: " << options.output_dir << "/training.png"
               << std::endl;
   }
+  return 0;
+}
+
+int RunCompare(const std::string& a, const std::string& b) {
+  lander::trainer::Checkpoint ca, cb;
+  if (Status s = lander::trainer::ReadCheckpoint(a, &ca); !s.ok()) return Fail(s);
+  if (Status s = lander::trainer::ReadCheckpoint(b, &cb); !s.ok()) return Fail(s);
+  if (Status s = lander::trainer::CompareCheckpoints(ca, cb); !s.ok()) {
+    std::cout << a << " and " << b << " differ: " << s.message() << "\n";
+    return 1;
+  }
+  std::cout << a << " and " << b << " match\n";
   return 0;
 }
 
@@ -362,8 +382,18 @@ int main(int argc, char** argv) {
                    "frame, real time)")
       ->check(lander::cli::OutputFile());
 
+  // ---- compare ----
+  CLI::App* compare = app.add_subcommand(
+      "compare",
+      "exit 0 iff two checkpoints hold the same networks, optimiser state, settings, counters "
+      "and history (wall-clock fields aside); 1 naming the first difference");
+  std::string compare_a, compare_b;
+  compare->add_option("a", compare_a, "checkpoint")->check(CLI::ExistingFile)->required();
+  compare->add_option("b", compare_b, "checkpoint")->check(CLI::ExistingFile)->required();
+
   CLI11_PARSE(app, argc, argv);
 
+  if (compare->parsed()) return RunCompare(compare_a, compare_b);
   if (train->parsed()) {
     options.plot = !no_plot;
     if (const Status s = fast_flags.Resolve(options.env.continuous, &options.fast); !s.ok()) {

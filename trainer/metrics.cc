@@ -54,6 +54,16 @@ TrainerMetrics::TrainerMetrics(const std::string& preset)
   learning_rate_ = MakeGauge(r, "lander_trainer_learning_rate", "Current learning rate");
   env_failures_ = MakeCounter(r, "lander_trainer_env_failures_total",
                               "Env errors recovered from by re-making the envs");
+  rebuilds_ = MakeCounter(r, "lander_trainer_env_rebuilds_total",
+                          "Remote vectors rebuilt from their journal after a server fault");
+  rebuild_moves_ = MakeCounter(r, "lander_trainer_env_rebuild_moves_total",
+                               "Rebuilds that moved a vector off a draining server");
+  replayed_steps_ = MakeCounter(r, "lander_trainer_env_replayed_steps_total",
+                                "Actions the rebuilds replayed, all envs");
+  rebuild_failures_ = MakeCounter(r, "lander_trainer_env_rebuild_failures_total",
+                                  "Server faults a rebuild could not cure (envs re-made)");
+  rebuild_seconds_ = MakeCounter(r, "lander_trainer_env_rebuild_seconds_total",
+                                 "Time from the faults to their rebuilt vectors, summed");
   checkpoints_ = MakeCounter(r, "lander_trainer_checkpoints_total", "Checkpoints written");
   solved_ = MakeGauge(r, "lander_trainer_solved",
                       "1 once the mean of the last 100 returns "
@@ -99,6 +109,16 @@ void TrainerMetrics::OnEpisode(double episode_return, double mean100) {
 void TrainerMetrics::OnIteration(int64_t env_steps, double steps_per_second) {
   env_steps_->Increment(static_cast<double>(env_steps));
   steps_per_second_->Set(steps_per_second);
+}
+
+void TrainerMetrics::OnRecovery(const EnvRecovery& total) {
+  const EnvRecovery& seen = recovery_seen_;
+  rebuilds_->Increment(static_cast<double>(total.rebuilds - seen.rebuilds));
+  rebuild_moves_->Increment(static_cast<double>(total.moves - seen.moves));
+  replayed_steps_->Increment(static_cast<double>(total.replayed_steps - seen.replayed_steps));
+  rebuild_failures_->Increment(static_cast<double>(total.failures - seen.failures));
+  rebuild_seconds_->Increment(total.rebuild_seconds - seen.rebuild_seconds);
+  recovery_seen_ = total;
 }
 
 void TrainerMetrics::OnUpdate(const UpdateStats& s) {

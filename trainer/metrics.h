@@ -18,6 +18,11 @@
 //   lander_trainer_explained_variance           of the value function on the last rollout
 //   lander_trainer_learning_rate                current learning rate
 //   lander_trainer_env_failures_total           env errors recovered by re-making the envs
+//   lander_trainer_env_rebuilds_total           remote vectors rebuilt from their journal
+//   lander_trainer_env_rebuild_moves_total      of those, moves off a draining server
+//   lander_trainer_env_replayed_steps_total     actions those rebuilds replayed
+//   lander_trainer_env_rebuild_failures_total   faults a rebuild could not cure
+//   lander_trainer_env_rebuild_seconds_total    time from the faults to their rebuilt vectors
 //   lander_trainer_checkpoints_total            checkpoints written
 //   lander_trainer_solved                       1 once the solve rule has been met
 //   lander_trainer_validation_return            mean deterministic return, last validation
@@ -40,6 +45,7 @@
 
 #include "server/sim/status.h"
 #include "trainer/algorithm.h"
+#include "trainer/envs.h"
 
 namespace lander::trainer {
 
@@ -66,6 +72,9 @@ class TrainerMetrics {
   void OnIteration(int64_t env_steps, double steps_per_second);
   void OnUpdate(const UpdateStats& stats);
   void OnEnvFailure() { env_failures_->Increment(); }
+  // `total`: the env factory's totals so far; the counters advance by what is new. One
+  // thread at a time.
+  void OnRecovery(const EnvRecovery& total);
   void OnCheckpoint() { checkpoints_->Increment(); }
   void OnSolved() { solved_->Set(1); }
   void OnValidation(double mean, double best) {
@@ -92,6 +101,12 @@ class TrainerMetrics {
   prometheus::Gauge* explained_variance_;
   prometheus::Gauge* learning_rate_;
   prometheus::Counter* env_failures_;
+  prometheus::Counter* rebuilds_;
+  prometheus::Counter* rebuild_moves_;
+  prometheus::Counter* replayed_steps_;
+  prometheus::Counter* rebuild_failures_;
+  prometheus::Counter* rebuild_seconds_;
+  EnvRecovery recovery_seen_;
   prometheus::Counter* checkpoints_;
   prometheus::Gauge* solved_;
   prometheus::Gauge* validation_return_;

@@ -153,6 +153,8 @@ class TrainingRun {
   // failure_ for an error retrying cannot cure or one that outlasts the retry timeout; leaves
   // env_ null if a stop request came during the backoff.
   void MakeEnvsWithBackoff();
+  // Copies the env factory's rebuild totals into the result and the metrics.
+  void NoteRecovery();
   // One Iterate. False if it failed: a retryable failure drops the envs (the loop re-makes
   // them) and the partial rollout; any other also sets failure_.
   bool Iterate(IterationResult* r, double* steps_per_second);
@@ -347,9 +349,20 @@ void TrainingRun::MakeEnvsWithBackoff() {
   }
 }
 
+void TrainingRun::NoteRecovery() {
+  const EnvRecovery now = envs_->Recovery();
+  if (now.failures > result_->recovery.failures) {
+    spdlog::warn("{} env fault(s) a rebuild could not cure so far (see the env failure lines)",
+                 now.failures);
+  }
+  result_->recovery = now;
+  if (metrics_ != nullptr) metrics_->OnRecovery(now);
+}
+
 bool TrainingRun::Iterate(IterationResult* r, double* steps_per_second) {
   const Clock::time_point iteration_start = Clock::now();
   const Status s = algorithm_->Iterate(env_.get(), r);
+  NoteRecovery();
   if (!s.ok()) {
     env_.reset();
     if (!IsRetryable(s)) {
@@ -538,6 +551,7 @@ void TrainingRun::ProgressLine(double steps_per_second) {
 }
 
 Status TrainingRun::Finish() {
+  NoteRecovery();
   result_->wall_seconds = SecondsSince(start_);
   result_->env_steps = env_steps_;
   result_->episodes = static_cast<int64_t>(history_.episodes().size());

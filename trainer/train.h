@@ -92,6 +92,7 @@ struct TrainResult {
   int64_t episodes = 0;
   int64_t updates = 0;
   int64_t env_failures = 0;
+  EnvRecovery recovery;           // the envs' rebuilds (faults cured without env_failures)
   int64_t solved_at_episode = 0;  // 0 unless solved
   int64_t solved_at_env_steps = 0;
   double solved_at_wall_seconds = 0;  // run wall-clock (resumed parts included) at the solve

@@ -105,14 +105,17 @@ class LocalRunner final : public Runner {
 // what makes this legal here (an RL loop can do the same across several vectors).
 class RemoteRunner final : public Runner {
  public:
-  RemoteRunner(std::shared_ptr<grpc::Channel> channel, const VectorEnvSpec& spec, uint64_t seed)
+  RemoteRunner(std::shared_ptr<grpc::Channel> channel, const VectorEnvSpec& spec, uint64_t seed,
+               bool resume)
       : channel_(std::move(channel)),
         spec_(spec),
         seed_(seed),
-        actions_(seed, spec.num_envs, spec.options.continuous) {}
+        actions_(seed, spec.num_envs, spec.options.continuous) {
+    resume_.enabled = resume;
+  }
 
   Status Start() override {
-    LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel_, spec_, &env_));
+    LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel_, spec_, resume_, &env_));
     ResetArgs reset;
     reset.seed = seed_;
     return env_->Reset(reset, &step_);
@@ -147,6 +150,7 @@ class RemoteRunner final : public Runner {
   std::shared_ptr<grpc::Channel> channel_;
   VectorEnvSpec spec_;
   uint64_t seed_;
+  ResumeOptions resume_;
   int depth_ = 1;
   ActionSource actions_;
   std::unique_ptr<RemoteVectorEnv> env_;
@@ -231,7 +235,9 @@ Status MeasureLatencies(const BenchOptions& options, const std::shared_ptr<grpc:
   {
     ActionSource actions(1, 1, options.continuous);
     std::unique_ptr<RemoteVectorEnv> env;
-    LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel, BenchSpec(options, 1), &env));
+    ResumeOptions resume;
+    resume.enabled = options.channel.resume;
+    LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel, BenchSpec(options, 1), resume, &env));
     LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
     LANDER_RETURN_IF_ERROR(TimeCalls(
         options, [&] { return StepOnce(env.get(), &actions, &step); }, &out->session));
@@ -309,8 +315,8 @@ Status MeasureCell(const BenchOptions& options, int sessions, int batch, WorkerP
   for (int i = 0; i < sessions; ++i) {
     ChannelConfig config = options.channel;
     config.connection_index = i + 1;
-    remote.push_back(
-        std::make_unique<RemoteRunner>(CreateLanderChannel(config), spec, 1000 * (i + 1)));
+    remote.push_back(std::make_unique<RemoteRunner>(CreateLanderChannel(config), spec,
+                                                    1000 * (i + 1), options.channel.resume));
     local.push_back(std::make_unique<LocalRunner>(spec, pool, 1000 * (i + 1)));
   }
   LANDER_RETURN_IF_ERROR(StartRunners(options, remote));
@@ -419,6 +425,69 @@ Status WriteJson(const BenchOptions& options, const v1::Spec& server_spec, int w
   return Status::Ok();
 }
 
+// One row of the journal-overhead table: the same workload on a session with and one without
+// the journal (each on its own connection), measured in alternating phases.
+Status MeasureJournalOverhead(const BenchOptions& options, int batch, double* off, double* on) {
+  const VectorEnvSpec spec = BenchSpec(options, batch);
+  std::vector<std::unique_ptr<Runner>> without, with;
+  ChannelConfig config = options.channel;
+  config.connection_index = 1;
+  without.push_back(std::make_unique<RemoteRunner>(CreateLanderChannel(config), spec, 1000, false));
+  config.connection_index = 2;
+  with.push_back(std::make_unique<RemoteRunner>(CreateLanderChannel(config), spec, 1000, true));
+  LANDER_RETURN_IF_ERROR(StartRunners(options, without));
+  LANDER_RETURN_IF_ERROR(StartRunners(options, with));
+  const double phase_seconds = options.seconds / options.rounds;
+  *off = *on = 0.0;
+  for (int round = 0; round < options.rounds; ++round) {
+    double rate = 0.0;
+    // Who goes first alternates, so a drift in the machine's load hits both alike.
+    for (int turn = 0; turn < 2; ++turn) {
+      const bool journal = (round + turn) % 2 == 1;
+      LANDER_RETURN_IF_ERROR(
+          MeasurePhase(journal ? with : without, batch, 1, phase_seconds, &rate));
+      (journal ? *on : *off) += rate / options.rounds;
+    }
+  }
+  return Status::Ok();
+}
+
+// `bench --journal-overhead`: env steps/s with resume on vs off per batch, beside the RPC
+// floor (the most steps/s a blocking loop could reach if a step cost only the session round
+// trip of GetSpec, which touches no env).
+Status RunJournalOverhead(const BenchOptions& options,
+                          const std::shared_ptr<grpc::Channel>& channel, std::ostream& out) {
+  Percentiles rpc_floor;
+  {
+    std::unique_ptr<Session> session = Session::Open(channel);
+    v1::SessionRequest request;
+    request.mutable_get_spec();
+    v1::SessionResponse response;
+    LANDER_RETURN_IF_ERROR(TimeCalls(
+        options,
+        [&] {
+          LANDER_RETURN_IF_ERROR(session->Send(request));
+          return session->Receive(&response);
+        },
+        &rpc_floor));
+    LANDER_RETURN_IF_ERROR(session->Finish());
+  }
+  out << "(r) journal overhead: env steps per second, 1 session, blocking steps, autoreset "
+         "NEXT_STEP\n";
+  out << "    batch   journal off    journal on   on/off   overhead   RPC floor (batch/GetSpec "
+         "p50 "
+      << Fmt("%.1f", rpc_floor.p50) << " us)\n";
+  for (int batch : options.batches) {
+    double off = 0, on = 0;
+    LANDER_RETURN_IF_ERROR(MeasureJournalOverhead(options, batch, &off, &on));
+    char line[200];
+    std::snprintf(line, sizeof(line), "    %5d  %12.0f  %12.0f  %7.3f  %8.1f%%  %12.0f\n", batch,
+                  off, on, on / off, 100.0 * (1.0 - on / off), batch * 1e6 / rpc_floor.p50);
+    out << line << std::flush;
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status RunBench(const BenchOptions& options, std::ostream& out) {
@@ -435,6 +504,7 @@ Status RunBench(const BenchOptions& options, std::ostream& out) {
       << workers << "), " << options.seconds << " s per column of a cell in " << options.rounds
       << " turns, " << (options.continuous ? "continuous" : "discrete") << " random actions\n\n";
 
+  if (options.journal_overhead) return RunJournalOverhead(options, channel, out);
   Latencies latencies;
   LANDER_RETURN_IF_ERROR(MeasureLatencies(options, channel, &client, &latencies));
   PrintLatencies(latencies, out);

@@ -36,6 +36,9 @@ struct BenchOptions {
   // Requests kept in flight per session in the pipelined column (0 or 1 = no such column).
   int pipeline = 2;
   bool continuous = false;
+  // Instead of the tables: env steps/s with the journal (resume) on vs off, per batch, with
+  // the session RPC floor beside.
+  bool journal_overhead = false;
   std::string json_path;  // also write the figures here, if set
 };
 

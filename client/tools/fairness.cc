@@ -42,7 +42,9 @@ ChannelConfig ChannelFor(const FairnessOptions& options, const std::string& suff
 
 Status MakeEnv(const ChannelConfig& config, const VectorEnvSpec& spec, uint64_t seed,
                std::unique_ptr<RemoteVectorEnv>* env) {
-  Status status = RemoteVectorEnv::Create(CreateLanderChannel(config), spec, env);
+  ResumeOptions resume;
+  resume.enabled = config.resume;
+  Status status = RemoteVectorEnv::Create(CreateLanderChannel(config), spec, resume, env);
   if (status.code() == StatusCode::kResourceExhausted) {
     return Status::ResourceExhausted(
         status.message() +

@@ -45,6 +45,10 @@ int main(int argc, char** argv) {
       ->check(lander::cli::MetadataValue());
   app.add_flag("--round-robin", channel_config.round_robin,
                "Spread sessions over every address the target resolves to");
+  bool no_resume = false;
+  app.add_flag("--no-resume", no_resume,
+               "Do not journal the session envs (play, bench, fairness): a server fault ends "
+               "the command instead of a rebuild on the same or another replica");
   app.add_option("--keepalive-ms", channel_config.keepalive_ms,
                  "HTTP/2 keepalive ping interval; 0 = off")
       ->check(lander::cli::Between(0, 86400000))
@@ -123,6 +127,9 @@ int main(int argc, char** argv) {
       ->check(lander::cli::Between(0, 1024))
       ->capture_default_str();
   bench_cmd->add_flag("--continuous", bench.continuous, "Step continuous envs");
+  bench_cmd->add_flag("--journal-overhead", bench.journal_overhead,
+                      "Only compare env steps/s with the resume journal on and off, per batch "
+                      "of --batches, beside the session RPC floor");
   bench_cmd->add_option("--json", bench.json_path, "Also write the figures to this file")
       ->check(lander::cli::OutputFile());
 
@@ -209,6 +216,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
+  channel_config.resume = !no_resume;
   if (channel_config.client_id.empty()) channel_config.client_id = lander::DefaultClientId();
   if (lander::Status s = lander::LoadChannelSecurity(security_files, &channel_config.security);
       !s.ok()) {
@@ -245,6 +253,7 @@ int main(int argc, char** argv) {
   }
   if (play_cmd->parsed()) {
     play.seed = play_seed;
+    play.resume = !no_resume;
     if (lander::Status s = lander::RunPlay(channel, play, std::cout); !s.ok()) {
       return Fail("play", s);
     }

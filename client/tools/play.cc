@@ -81,7 +81,9 @@ Status RunPlay(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions&
   // Episodes are reset explicitly, each with its own seed.
   spec.autoreset = AutoresetMode::kDisabled;
   std::unique_ptr<RemoteVectorEnv> env;
-  LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel, spec, &env));
+  ResumeOptions resume;
+  resume.enabled = options.resume;
+  LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel, spec, resume, &env));
   Recording recording;
   if (!options.record.empty()) LANDER_RETURN_IF_ERROR(recording.Open(options.record));
 

@@ -24,6 +24,7 @@ struct PlayOptions {
   int episodes = 1;
   bool continuous = false;
   bool wind = false;
+  bool resume = true;  // ResumeOptions::enabled of the env played on
   // Episode k (0-based) is reset with seed + k, so a run is reproducible and each episode
   // matches Gymnasium's env.reset(seed=seed + k). Unset: fresh entropy.
   std::optional<uint64_t> seed;

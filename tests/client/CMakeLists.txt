@@ -1,3 +1,8 @@
+# The client's journal, against hand-made replies (no server).
+add_executable(client_unit_tests journal_test.cc)
+target_link_libraries(client_unit_tests PRIVATE lander_client GTest::gtest_main)
+gtest_discover_tests(client_unit_tests PROPERTIES LABELS unit)
+
 # Client integration tests: RemoteVectorEnv, LanderClient and lander-client against real
 # lander-server processes on loopback (tests/support), plus an independent Python client.
 if(NOT TARGET lander-server OR NOT EXISTS ${PROJECT_SOURCE_DIR}/tests/support/CMakeLists.txt)

@@ -2,8 +2,8 @@
 //
 // RemoteVectorEnv and LanderClient against a real lander-server on loopback: remote results
 // are bit-identical to LocalVectorEnv, errors carry the server's codes, pipelining keeps
-// order, a killed server is UNAVAILABLE, client ids reach the server, round-robin channels
-// spread sessions.
+// order, a killed server is UNAVAILABLE without resume (resume_test.cc has it on), client ids reach
+// the server, round-robin channels spread sessions.
 
 #include "client/remote_vector_env.h"
 
@@ -336,7 +336,13 @@ TEST_F(RemoteVectorEnvTest, HealthIsServing) {
   EXPECT_EQ(serving, ServingStatus::kServing);
 }
 
-TEST(RemoteVectorEnvStandaloneTest, KilledServerIsUnavailableAndStaysSo) {
+ResumeOptions NoResume() {
+  ResumeOptions resume;
+  resume.enabled = false;
+  return resume;
+}
+
+TEST(RemoteVectorEnvStandaloneTest, KilledServerIsUnavailableAndStaysSoWithoutResume) {
   std::unique_ptr<ServerProcess> server;
   ASSERT_TRUE(ServerProcess::Start(std::vector<std::string>{}, &server).ok());
   ChannelConfig config;
@@ -344,7 +350,7 @@ TEST(RemoteVectorEnvStandaloneTest, KilledServerIsUnavailableAndStaysSo) {
   std::unique_ptr<RemoteVectorEnv> env;
   VectorEnvSpec spec;
   spec.num_envs = 2;
-  ASSERT_TRUE(RemoteVectorEnv::Create(CreateLanderChannel(config), spec, &env).ok());
+  ASSERT_TRUE(RemoteVectorEnv::Create(CreateLanderChannel(config), spec, NoResume(), &env).ok());
   VectorStep step;
   ASSERT_TRUE(env->Reset(Seeded(0), &step).ok());
   ASSERT_TRUE(env->StepDiscrete(std::vector<int32_t>{0, 0}, &step).ok());
@@ -367,13 +373,14 @@ TEST(RemoteVectorEnvStandaloneTest, KilledServerIsUnavailableAndStaysSo) {
   EXPECT_EQ(s.code(), StatusCode::kUnavailable) << s.ToString();
 }
 
-TEST(RemoteVectorEnvStandaloneTest, DrainingServerEndsTheSessionAsUnavailable) {
+TEST(RemoteVectorEnvStandaloneTest, DrainingServerEndsTheSessionAsUnavailableWithoutResume) {
   std::unique_ptr<ServerProcess> server;
   ASSERT_TRUE(ServerProcess::Start({"--grace-period", "0.5"}, &server).ok());
   ChannelConfig config;
   config.target = server->grpc_address();
   std::unique_ptr<RemoteVectorEnv> env;
-  ASSERT_TRUE(RemoteVectorEnv::Create(CreateLanderChannel(config), VectorEnvSpec{}, &env).ok());
+  ASSERT_TRUE(
+      RemoteVectorEnv::Create(CreateLanderChannel(config), VectorEnvSpec{}, NoResume(), &env).ok());
   VectorStep step;
   ASSERT_TRUE(env->Reset(Seeded(0), &step).ok());
   server->Signal(SIGTERM);

@@ -24,3 +24,4 @@ target_compile_definitions(trainer_e2e_test
   PRIVATE LANDER_TRAIN_BINARY_PATH="$<TARGET_FILE:lander-train>")
 add_dependencies(trainer_e2e_test lander-train)
 gtest_discover_tests(trainer_e2e_test PROPERTIES LABELS integration)
+

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -153,6 +154,29 @@ TEST_F(CheckpointTest, RestoreTensorChecksNameAndShape) {
   EXPECT_EQ(shape.code(), StatusCode::kFailedPrecondition);
   EXPECT_NE(shape.message().find("3x2"), std::string::npos);
   EXPECT_EQ(RestoreTensor(c, "critic/0/weight", &right).code(), StatusCode::kNotFound);
+}
+
+TEST_F(CheckpointTest, CompareIgnoresOnlyWallClockFields) {
+  Checkpoint a = Sample(), b = Sample();
+  a.header["counters"]["wall_seconds"] = 1.5;
+  b.header["counters"]["wall_seconds"] = 9.25;
+  b.header["counters"]["solved_at_wall_seconds"] = 3.0;
+  EXPECT_TRUE(CompareCheckpoints(a, b).ok());
+
+  b.header["counters"]["env_steps"] = 124;
+  const Status header = CompareCheckpoints(a, b);
+  EXPECT_EQ(header.code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(header.message().find("env_steps"), std::string::npos) << header.ToString();
+
+  b = Sample();
+  b.tensors["log_std"](1, 0) = std::nextafter(-0.5f, 0.0f);  // one ulp
+  const Status tensor = CompareCheckpoints(a, b);
+  EXPECT_NE(tensor.message().find("log_std"), std::string::npos) << tensor.ToString();
+
+  b = Sample();
+  b.tensors["extra"] = nn::Matrix<float>::Zero(1, 1);
+  EXPECT_FALSE(CompareCheckpoints(a, b).ok());
+  EXPECT_FALSE(CompareCheckpoints(b, a).ok());
 }
 
 }  // namespace
