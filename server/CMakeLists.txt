@@ -19,11 +19,15 @@ add_library(lander_service STATIC
   proto_convert.cc
   render_frame.cc
   request_runner.cc
+  resume.cc
   server_metrics.cc
   session_reactor.cc
   tls_server.cc
 )
 target_include_directories(lander_service PUBLIC ${PROJECT_SOURCE_DIR})
+# What BuildId() (server/resume.h) names besides the compiler, which the source knows.
+set_source_files_properties(resume.cc PROPERTIES COMPILE_DEFINITIONS
+  "LANDER_BUILD_ARCH=\"${CMAKE_SYSTEM_PROCESSOR} -march=${LANDER_ARCH}\";LANDER_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\"")
 target_link_libraries(lander_service PUBLIC
   lander_sim lander_token_file lander_render lander_proto gRPC::grpc++ protobuf::libprotobuf
   prometheus-cpp::core prometheus-cpp::pull spdlog::spdlog CLI11::CLI11 OpenSSL::SSL OpenSSL::Crypto)
@@ -37,3 +41,7 @@ add_executable(lander-server main.cc)
 target_link_libraries(lander-server PRIVATE
   lander_service lander_exposer_stop gRPC::grpc++_reflection prometheus-cpp::pull CLI11::CLI11 spdlog::spdlog)
 install(TARGETS lander-server RUNTIME DESTINATION bin)
+
+# The server-side costs of resumable envs: rebuild time and journal overhead (docs/server.md).
+add_executable(lander_resume_bench bench/resume_bench.cc)
+target_link_libraries(lander_resume_bench PRIVATE lander_service CLI11::CLI11 spdlog::spdlog)

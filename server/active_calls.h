@@ -27,6 +27,10 @@ class ActiveCalls {
     std::lock_guard<std::mutex> lock(mu_);
     if (--count_ == 0) cv_.notify_all();
   }
+  int count() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return count_;
+  }
   void WaitForNone() {
     std::unique_lock<std::mutex> lock(mu_);
     cv_.wait(lock, [this] { return count_ == 0; });

@@ -225,4 +225,10 @@ int EnvRegistry::envs_live() const {
   return envs_total_;
 }
 
+int EnvRegistry::journaled_vectors_live() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return static_cast<int>(std::count_if(vectors_.begin(), vectors_.end(),
+                                        [](const auto& entry) { return entry.second->journal; }));
+}
+
 }  // namespace lander::server

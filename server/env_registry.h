@@ -49,6 +49,9 @@ struct Vector {
   std::string owner;
   uint64_t session_id = 0;  // 0: made by unary Make, leased
   std::unique_ptr<EnvBatch> batch;
+  // Reset and Step replies carry EpisodeStart entries (MakeRequest.journal or resume).
+  bool journal = false;
+  uint64_t spec_fingerprint = 0;  // resume.h's SpecFingerprint, written into them
 
   // Used only by the request holding the vector.
   VectorStep result;
@@ -109,6 +112,8 @@ class EnvRegistry {
   int ReapExpired(Clock::time_point now);
 
   int envs_live() const;
+  // Vectors made with a journal (their clients can rebuild them elsewhere).
+  int journaled_vectors_live() const;
 
  private:
   static int64_t ToNanos(Clock::time_point t);

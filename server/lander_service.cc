@@ -16,6 +16,13 @@ Caller CallerOf(const TokenEntry& identity) {
   return Caller{identity.client_id, 0, identity.max_envs};
 }
 
+inline constexpr char kDrainingMetadataKey[] = "x-lander-draining";
+
+// Tells a unary caller, in its reply's trailers, that this server is going away.
+void MarkIfDraining(const RequestRunner& runner, grpc::CallbackServerContext* context) {
+  if (runner.draining()) context->AddTrailingMetadata(kDrainingMetadataKey, "1");
+}
+
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -24,12 +31,19 @@ double SecondsSince(Clock::time_point start) {
 // through raw pointers: the object deletes itself in OnDone, after Finish has been sent.
 class UnaryCall final : public grpc::ServerUnaryReactor, public Completion {
  public:
-  UnaryCall(ServerMetrics* metrics, Method method, ActiveCalls* active_calls)
-      : metrics_(metrics), method_(method), start_(Clock::now()), active_calls_(active_calls) {
+  UnaryCall(grpc::CallbackServerContext* context, const RequestRunner* runner,
+            ServerMetrics* metrics, Method method, ActiveCalls* active_calls)
+      : context_(context),
+        runner_(runner),
+        metrics_(metrics),
+        method_(method),
+        start_(Clock::now()),
+        active_calls_(active_calls) {
     active_calls_->Begin();
   }
 
   void OnComplete(const Status& status) override {
+    MarkIfDraining(*runner_, context_);
     if (metrics_ != nullptr) {
       metrics_->RecordRequest(method_, Transport::kUnary, status.code(), SecondsSince(start_));
     }
@@ -44,6 +58,8 @@ class UnaryCall final : public grpc::ServerUnaryReactor, public Completion {
  private:
   ~UnaryCall() override = default;
 
+  grpc::CallbackServerContext* const context_;
+  const RequestRunner* const runner_;
   ServerMetrics* const metrics_;
   const Method method_;
   const Clock::time_point start_;
@@ -114,6 +130,7 @@ grpc::ServerUnaryReactor* LanderServiceImpl::FinishInline(grpc::CallbackServerCo
   if (metrics_ != nullptr) {
     metrics_->RecordRequest(method, Transport::kUnary, status.code(), SecondsSince(start));
   }
+  MarkIfDraining(*runner_, context);
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   reactor->Finish(ToGrpcStatus(status));
   return reactor;
@@ -132,11 +149,13 @@ grpc::ServerUnaryReactor* LanderServiceImpl::GetSpec(grpc::CallbackServerContext
 grpc::ServerUnaryReactor* LanderServiceImpl::Make(grpc::CallbackServerContext* context,
                                                   const v1::MakeRequest* request,
                                                   v1::MakeResponse* response) {
-  const auto start = Clock::now();
   TokenEntry identity;
-  Status status = Identify(*context, Method::kMake, &identity);
-  if (status.ok()) status = runner_->Make(CallerOf(identity), *request, response);
-  return FinishInline(context, Method::kMake, start, status);
+  if (Status status = Identify(*context, Method::kMake, &identity); !status.ok()) {
+    return FinishInline(context, Method::kMake, Clock::now(), status);
+  }
+  auto* call = new UnaryCall(context, runner_, metrics_, Method::kMake, &active_calls_);
+  runner_->Make(CallerOf(identity), *request, response, call);
+  return call;
 }
 
 grpc::ServerUnaryReactor* LanderServiceImpl::Close(grpc::CallbackServerContext* context,
@@ -156,7 +175,7 @@ grpc::ServerUnaryReactor* LanderServiceImpl::Reset(grpc::CallbackServerContext* 
   if (Status status = Identify(*context, Method::kReset, &identity); !status.ok()) {
     return FinishInline(context, Method::kReset, Clock::now(), status);
   }
-  auto* call = new UnaryCall(metrics_, Method::kReset, &active_calls_);
+  auto* call = new UnaryCall(context, runner_, metrics_, Method::kReset, &active_calls_);
   runner_->Reset(CallerOf(identity), *request, response, call);
   return call;
 }
@@ -168,7 +187,7 @@ grpc::ServerUnaryReactor* LanderServiceImpl::Step(grpc::CallbackServerContext* c
   if (Status status = Identify(*context, Method::kStep, &identity); !status.ok()) {
     return FinishInline(context, Method::kStep, Clock::now(), status);
   }
-  auto* call = new UnaryCall(metrics_, Method::kStep, &active_calls_);
+  auto* call = new UnaryCall(context, runner_, metrics_, Method::kStep, &active_calls_);
   runner_->Step(CallerOf(identity), *request, response, call);
   return call;
 }
@@ -180,7 +199,7 @@ grpc::ServerUnaryReactor* LanderServiceImpl::Render(grpc::CallbackServerContext*
   if (Status status = Identify(*context, Method::kRender, &identity); !status.ok()) {
     return FinishInline(context, Method::kRender, Clock::now(), status);
   }
-  auto* call = new UnaryCall(metrics_, Method::kRender, &active_calls_);
+  auto* call = new UnaryCall(context, runner_, metrics_, Method::kRender, &active_calls_);
   runner_->Render(CallerOf(identity), *request, response, call);
   return call;
 }

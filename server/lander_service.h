@@ -64,6 +64,8 @@ class LanderServiceImpl final : public v1::LanderService::CallbackService {
   // Blocks until every call answered off the handler thread (Reset, Step, Render, Session)
   // has run its OnDone. Call after grpc::Server::Shutdown, before destroying the runner.
   void WaitForCallsToEnd() { active_calls_.WaitForNone(); }
+  // Calls (Session streams included) whose reactors are alive now.
+  int calls_active() { return active_calls_.count(); }
 
  private:
   // Finishes a request that was answered inline.

@@ -2,9 +2,12 @@
 //
 // lander-server: LunarLander-v3 envs behind gRPC (lander.v1.LanderService), with health
 // checking, reflection and a Prometheus endpoint. Prints one ready line on stdout once it is
-// serving; SIGTERM or SIGINT drains it (health NOT_SERVING, no new calls, in-flight calls get
-// up to --grace-period seconds) and it exits 0. SIGHUP re-reads the --auth-tokens file.
-// Security (TLS, tokens, the loopback-only default): docs/security.md.
+// serving; SIGTERM or SIGINT drains it and it exits 0: health turns NOT_SERVING, Make is
+// refused (UNAVAILABLE), replies carry the draining notice, and for up to --grace-period
+// seconds the server waits for its Session streams and journaled vectors to leave (clients
+// that journal move them to another replica); then it stops, cancelling what is left. SIGHUP
+// re-reads the --auth-tokens file. Security (TLS, tokens, the loopback-only default):
+// docs/security.md.
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
@@ -15,6 +18,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -51,6 +55,24 @@ struct Flags {
   double trim_memory_seconds = 10.0;
   std::string log_level = "info";
 };
+
+constexpr std::chrono::seconds kLastCallsGrace{1};
+
+// The drain's hand-over: returns once no Session stream or journaled vector is left (their
+// clients have moved), or at `deadline`.
+void WaitForClientsToMove(lander::server::LanderServiceImpl& service,
+                          const lander::server::EnvRegistry& registry,
+                          std::chrono::steady_clock::time_point deadline) {
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (service.calls_active() == 0 && registry.journaled_vectors_live() == 0) {
+      spdlog::info("drain: no session or journaled vector left");
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  spdlog::info("drain timeout: {} call(s) and {} journaled vector(s) still here",
+               service.calls_active(), registry.journaled_vectors_live());
+}
 
 std::string HostOf(const std::string& address) {
   const auto colon = address.rfind(':');
@@ -142,10 +164,16 @@ int Serve(const Flags& flags) {
                flags.grace_period_seconds);
 
   health->Shutdown();  // every service reports NOT_SERVING from now on
-  const auto deadline = std::chrono::system_clock::now() +
-                        std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                            std::chrono::duration<double>(flags.grace_period_seconds));
-  server->Shutdown(deadline);
+  runner.StartDraining();
+  metrics.SetDraining();
+  const auto grace = std::chrono::duration_cast<std::chrono::system_clock::duration>(
+      std::chrono::duration<double>(flags.grace_period_seconds));
+  const auto deadline = std::chrono::system_clock::now() + grace;
+  WaitForClientsToMove(service, registry, std::chrono::steady_clock::now() + grace);
+  // Calls that arrived since (short ones: no session is left) get what is left of the grace
+  // period, at most kLastCallsGrace; gRPC would otherwise also wait that long for idle client
+  // connections to go.
+  server->Shutdown(std::min(deadline, std::chrono::system_clock::now() + kLastCallsGrace));
   server->Wait();
   service.WaitForCallsToEnd();  // OnDone of the last reactors may still be running
   registry.StopReaper();        // it disposes of vectors through the pool, which goes next
@@ -220,8 +248,10 @@ int main(int argc, char** argv) {
                  "OS (malloc_trim), so RSS follows the live envs (0: never)")
       ->check(lander::cli::Between(0.0, 86400.0))
       ->capture_default_str();
-  app.add_option("--grace-period", flags.grace_period_seconds,
-                 "Seconds in-flight calls get to finish after SIGTERM/SIGINT")
+  app.add_option(
+         "--grace-period", flags.grace_period_seconds,
+         "Drain timeout: after SIGTERM/SIGINT, seconds the server waits for Session streams "
+         "and journaled vectors to move elsewhere and for in-flight calls to finish")
       ->check(lander::cli::Between(0.0, 3600.0))
       ->capture_default_str();
   app.add_option("--log-level", flags.log_level, "Log level on stderr")

@@ -5,6 +5,8 @@
 #include <cstring>
 #include <string>
 
+#include "server/resume.h"
+
 namespace lander::server {
 namespace {
 
@@ -119,9 +121,9 @@ void FillSpec(const ServerLimits& limits, v1::Spec* spec) {
   const float high[kContinuousActionSize] = {1.0f, 1.0f};
   FillBox(low, high, kContinuousActionSize, spec->mutable_continuous_action_space());
   spec->clear_capabilities();
-  for (const char* c :
-       {"session", "continuous", "wind", "autoreset_next_step", "autoreset_same_step",
-        "autoreset_disabled", "reset_mask", "per_env_seeds", "lease", "render_png", "render_rgb"}) {
+  for (const char* c : {"session", "continuous", "wind", "autoreset_next_step",
+                        "autoreset_same_step", "autoreset_disabled", "reset_mask", "per_env_seeds",
+                        "lease", "render_png", "render_rgb", "resume"}) {
     spec->add_capabilities(c);
   }
   spec->set_max_envs_per_vector(limits.max_envs_per_vector);
@@ -131,6 +133,7 @@ void FillSpec(const ServerLimits& limits, v1::Spec* spec) {
                                                                    : 0.0);
   spec->set_reward_threshold(kRewardThreshold);
   spec->set_default_max_episode_steps(EnvOptions{}.max_episode_steps);
+  spec->set_build_id(BuildId());
 }
 
 }  // namespace lander::server

@@ -2,6 +2,9 @@
 
 #include "server/request_runner.h"
 
+#include <algorithm>
+#include <bit>
+#include <chrono>
 #include <functional>
 #include <span>
 #include <string>
@@ -10,6 +13,7 @@
 
 #include "server/proto_convert.h"
 #include "server/render_frame.h"
+#include "server/resume.h"
 #include "server/sim/local_vector_env.h"
 
 namespace lander::server {
@@ -37,18 +41,39 @@ RequestRunner::RequestRunner(const ServerLimits& limits, EnvRegistry* registry, 
 
 void RequestRunner::GetSpec(v1::Spec* spec) const { FillSpec(limits_, spec); }
 
-Status RequestRunner::Make(const Caller& caller, const v1::MakeRequest& request,
-                           v1::MakeResponse* response) {
+void RequestRunner::Make(const Caller& caller, const v1::MakeRequest& request,
+                         v1::MakeResponse* response, Completion* completion) {
+  if (draining()) {
+    if (metrics_ != nullptr && request.resume_size() > 0) {
+      metrics_->RecordRebuild(RebuildResult::kRefused, 0, 0.0);
+    }
+    completion->OnComplete(Status::Unavailable(
+        "draining: this server is shutting down; make the vector on another replica"));
+    return;
+  }
+  if (request.resume_size() > 0) {
+    StartRebuild(caller, request, response, completion);
+    return;
+  }
+  completion->OnComplete(MakeNow(caller, request, response, nullptr));
+}
+
+Status RequestRunner::MakeNow(const Caller& caller, const v1::MakeRequest& request,
+                              v1::MakeResponse* response, std::shared_ptr<Vector>* made) {
   VectorEnvSpec spec;
   LANDER_RETURN_IF_ERROR(ToVectorEnvSpec(request, &spec));
   std::shared_ptr<Vector> vector;
   LANDER_RETURN_IF_ERROR(
       registry_->Create(caller.client_id, caller.session_id, spec, &vector, caller.max_envs));
+  vector->journal = request.journal() || request.resume_size() > 0;
+  vector->spec_fingerprint = SpecFingerprint(spec);
   response->set_vector_id(vector->id);
   response->set_num_envs(spec.num_envs);
   const bool leased = caller.session_id == 0 && limits_.lease_timeout_seconds > 0;
   response->set_lease_timeout_seconds(leased ? limits_.lease_timeout_seconds : 0.0);
-  return Status::Ok();
+  if (made == nullptr) return Status::Ok();
+  // Nobody else knows the handle yet; holding it keeps the reaper off during the replay.
+  return registry_->Acquire(caller.client_id, vector->id, made);
 }
 
 Status RequestRunner::Close(const Caller& caller, const v1::CloseRequest& request) {
@@ -72,7 +97,9 @@ void RequestRunner::Reset(const Caller& caller, const v1::ResetRequest& request,
 }
 
 void RequestRunner::FinishReset(Vector* vector) {
-  ToResetResponse(vector->result, static_cast<v1::ResetResponse*>(vector->response));
+  auto* response = static_cast<v1::ResetResponse*>(vector->response);
+  ToResetResponse(vector->result, response);
+  CopyEpisodeStarts(*vector, response->mutable_episode_starts());
   if (metrics_ != nullptr) {
     const auto& mask = vector->reset_args.mask;
     int count = vector->batch->num_envs();
@@ -137,8 +164,9 @@ void RequestRunner::Step(const Caller& caller, const v1::StepRequest& request,
 }
 
 void RequestRunner::FinishStep(Vector* vector) {
-  ToStepResponse(vector->result, vector->batch->spec().autoreset,
-                 static_cast<v1::StepResponse*>(vector->response));
+  auto* response = static_cast<v1::StepResponse*>(vector->response);
+  ToStepResponse(vector->result, vector->batch->spec().autoreset, response);
+  CopyEpisodeStarts(*vector, response->mutable_episode_starts());
   if (metrics_ != nullptr) {
     metrics_->RecordStepBatch(vector->batch->num_envs());
     for (const EpisodeEnd& end : vector->ends) {
@@ -174,6 +202,104 @@ void RequestRunner::Render(const Caller& caller, const v1::RenderRequest& reques
     EndRequest(vector, RenderFrame(vector->batch.get(), env_index, format,
                                    static_cast<v1::RenderResponse*>(vector->response)));
   });
+}
+
+void RequestRunner::CopyEpisodeStarts(const Vector& vector,
+                                      google::protobuf::RepeatedPtrField<v1::EpisodeStart>* out) {
+  out->Clear();  // keeps the cleared entries for reuse
+  if (!vector.journal) return;
+  const EnvBatch& batch = *vector.batch;
+  for (int i = 0; i < batch.num_envs(); ++i) {
+    if (!batch.episode_began(i)) continue;
+    v1::EpisodeStart* start = out->Add();
+    start->set_env_index(i);
+    EncodeEpisodeStart({batch.episode_start(i), vector.spec_fingerprint}, start->mutable_state());
+  }
+}
+
+// A Make with resume entries while its replays run. Owned by the pool's tasks.
+struct RequestRunner::Rebuild {
+  const v1::MakeRequest* request = nullptr;
+  std::vector<Pcg64State> starts;
+  std::vector<Status> results;  // per env, each written by the task replaying it
+  std::chrono::steady_clock::time_point began;
+};
+
+void RequestRunner::StartRebuild(const Caller& caller, const v1::MakeRequest& request,
+                                 v1::MakeResponse* response, Completion* completion) {
+  auto rebuild = std::make_shared<Rebuild>();
+  rebuild->request = &request;
+  rebuild->began = std::chrono::steady_clock::now();
+  VectorEnvSpec spec;
+  Status status = ToVectorEnvSpec(request, &spec);
+  if (status.ok()) status = ValidateResume(spec, request.resume(), &rebuild->starts);
+  std::shared_ptr<Vector> held;
+  if (status.ok()) status = MakeNow(caller, request, response, &held);
+  if (!status.ok()) {
+    if (metrics_ != nullptr) metrics_->RecordRebuild(RebuildResult::kRefused, 0, 0.0);
+    completion->OnComplete(status);
+    return;
+  }
+  Vector* vector = held.get();
+  HoldOrRefuse(std::move(held), Status::Ok(), response, completion);
+  rebuild->results.resize(spec.num_envs);
+  // One env per task: a replay is up to an episode of physics, which other clients' tasks
+  // interleave with.
+  pool_->ParallelFor(
+      QueueKeyOf(caller.client_id), spec.num_envs, 1, 1,
+      [this, vector, rebuild](int begin, int end) {
+        ReplayRange(vector, rebuild.get(), begin, end);
+      },
+      [this, vector, rebuild] { FinishRebuild(vector, *rebuild); });
+}
+
+void RequestRunner::ReplayRange(Vector* vector, Rebuild* rebuild, int begin, int end) {
+  for (int i = begin; i < end; ++i) {
+    const v1::EnvResume& entry = rebuild->request->resume(i);
+    const EnvBatch::ReplayLog log{
+        std::span<const int32_t>(entry.discrete_actions().data(), entry.discrete_actions_size()),
+        std::span<const float>(entry.continuous_actions().data(), entry.continuous_actions_size())};
+    Observation reached;
+    Status status = vector->batch->ReplayEnv(i, rebuild->starts[i], log, &reached);
+    bool equal = status.ok();
+    for (int k = 0; equal && k < kObservationSize; ++k) {
+      equal = std::bit_cast<uint32_t>(reached[k]) ==
+              std::bit_cast<uint32_t>(entry.expected_observation(k));
+    }
+    if (status.ok() && !equal) {
+      status = Status::FailedPrecondition("env " + std::to_string(i) +
+                                          " replayed to another observation than expected");
+    }
+    rebuild->results[i] = std::move(status);
+  }
+}
+
+void RequestRunner::FinishRebuild(Vector* vector, const Rebuild& rebuild) {
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - rebuild.began).count();
+  int replayed = 0;
+  for (const v1::EnvResume& entry : rebuild.request->resume()) {
+    replayed +=
+        entry.discrete_actions_size() + entry.continuous_actions_size() / kContinuousActionSize;
+  }
+  const auto failed = std::find_if(rebuild.results.begin(), rebuild.results.end(),
+                                   [](const Status& s) { return !s.ok(); });
+  if (failed == rebuild.results.end()) {
+    if (metrics_ != nullptr) metrics_->RecordRebuild(RebuildResult::kOk, replayed, seconds);
+    EndRequest(vector, Status::Ok());
+    return;
+  }
+  if (metrics_ != nullptr) metrics_->RecordRebuild(RebuildResult::kDiverged, replayed, seconds);
+  // Close before answering, so nothing of the failed rebuild is left when the client hears.
+  Completion* completion = std::exchange(vector->completion, nullptr);
+  vector->response = nullptr;
+  std::shared_ptr<Vector> keep = std::move(vector->self);
+  registry_->Release(vector);
+  (void)registry_->Close(vector->owner, vector->id);  // NOT_FOUND if its session ended
+  completion->OnComplete(
+      Status::FailedPrecondition(failed->message() +
+                                 ": this replica cannot rebuild the episode (another build or "
+                                 "CPU; start new episodes)"));
 }
 
 template <typename Body, typename Finish>

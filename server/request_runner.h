@@ -4,8 +4,9 @@
 // pool. Unary handlers and Session streams both go through it, so validation, errors,
 // ownership and metrics are the same on both transports.
 //
-// Make, Close and GetSpec are cheap and answer inline. Reset, Step and Render run on the
-// worker pool, in the queue of the caller's client id (the pool serves clients round robin,
+// Make, Close and GetSpec are cheap and answer inline, except a Make with resume entries,
+// whose replays run on the pool in the caller's queue, one env per task. Reset, Step and Render run
+// on the worker pool, in the queue of the caller's client id (the pool serves clients round robin,
 // a batch split into tasks of at most Scheduling::max_envs_per_task envs): the caller's
 // thread only validates (so a bad request changes nothing) and enqueues; the worker that
 // finishes last fills the response and calls Completion::OnComplete. The request and response
@@ -17,7 +18,9 @@
 #ifndef LANDER_SERVER_REQUEST_RUNNER_H_
 #define LANDER_SERVER_REQUEST_RUNNER_H_
 
+#include <atomic>
 #include <cstdint>
+#include <memory>
 #include <string_view>
 
 #include "lander/v1/lander.pb.h"
@@ -45,7 +48,11 @@ class RequestRunner {
                 ServerMetrics* metrics, const Scheduling& scheduling = {});
 
   void GetSpec(v1::Spec* spec) const;
-  Status Make(const Caller& caller, const v1::MakeRequest& request, v1::MakeResponse* response);
+  // A Make without resume entries completes before it returns. With them (a rebuild, see
+  // lander.proto's MakeRequest.resume) the envs are replayed on the pool; any refusal or
+  // divergence leaves nothing allocated. UNAVAILABLE once the server drains.
+  void Make(const Caller& caller, const v1::MakeRequest& request, v1::MakeResponse* response,
+            Completion* completion);
   Status Close(const Caller& caller, const v1::CloseRequest& request);
 
   void Reset(const Caller& caller, const v1::ResetRequest& request, v1::ResetResponse* response,
@@ -58,7 +65,23 @@ class RequestRunner {
   // Closes the vectors of a Session stream that has ended.
   void CloseSession(uint64_t session_id);
 
+  // From now on Make is refused (UNAVAILABLE) and replies say the server is going away
+  // (SessionResponse.draining, the x-lander-draining trailer). Irreversible.
+  void StartDraining() { draining_.store(true, std::memory_order_relaxed); }
+  bool draining() const { return draining_.load(std::memory_order_relaxed); }
+
  private:
+  struct Rebuild;
+  // A Make without resume entries. On success *made (if non-null) is the new vector, held.
+  Status MakeNow(const Caller& caller, const v1::MakeRequest& request, v1::MakeResponse* response,
+                 std::shared_ptr<Vector>* made);
+  void StartRebuild(const Caller& caller, const v1::MakeRequest& request,
+                    v1::MakeResponse* response, Completion* completion);
+  void ReplayRange(Vector* vector, Rebuild* rebuild, int begin, int end);
+  void FinishRebuild(Vector* vector, const Rebuild& rebuild);
+  // Copies the EpisodeStart of every env whose episode began in the last range call.
+  static void CopyEpisodeStarts(const Vector& vector,
+                                google::protobuf::RepeatedPtrField<v1::EpisodeStart>* out);
   // Takes exclusive use of the vector for the caller; on failure completes the request with
   // the registry's status and returns null.
   std::shared_ptr<Vector> AcquireOrComplete(const Caller& caller, uint64_t vector_id,
@@ -82,6 +105,7 @@ class RequestRunner {
   EnvRegistry* const registry_;
   WorkerPool* const pool_;
   ServerMetrics* const metrics_;
+  std::atomic<bool> draining_{false};
 };
 
 }  // namespace lander::server

@@ -24,6 +24,9 @@ const Histogram::BucketBoundaries kReturnBuckets = {-500, -300, -200, -100, -50,
                                                     50,   100,  150,  200,  250, 300};
 const Histogram::BucketBoundaries kLengthBuckets = {50,  100, 200, 300, 400, 500,
                                                     600, 700, 800, 900, 1000};
+// A rebuild replays up to an episode (1,000 steps) per env: milliseconds to a second.
+const Histogram::BucketBoundaries kRebuildBuckets = {1e-3, 2.5e-3, 5e-3, 1e-2, 2.5e-2, 5e-2,
+                                                     0.1,  0.25,   0.5,  1.0,  2.5,    5.0};
 const Histogram::BucketBoundaries kBatchBuckets = {1,  2,   4,   8,   16,   32,
                                                    64, 128, 256, 512, 1024, 4096};
 
@@ -116,6 +119,7 @@ ServerMetrics::ServerMetrics(int max_envs_total)
                      .Help("Envs stepped per Step request.")
                      .Register(*registry_)
                      .Add({}, kBatchBuckets);
+  RegisterRebuildMetrics();
   auto& duration = BuildHistogram()
                        .Name("lander_rpc_duration_seconds")
                        .Help("Time from receiving a request to finishing its reply.")
@@ -185,5 +189,39 @@ void ServerMetrics::SetLive(int envs, int vectors) {
 void ServerMetrics::RecordReclaimed(int envs) { reclaimed_->Increment(envs); }
 void ServerMetrics::SessionOpened() { sessions_live_->Increment(); }
 void ServerMetrics::SessionClosed() { sessions_live_->Decrement(); }
+
+void ServerMetrics::RegisterRebuildMetrics() {
+  auto& rebuilds = BuildCounter()
+                       .Name("lander_rebuilds_total")
+                       .Help("Makes with resume entries (rebuilt vectors) by result.")
+                       .Register(*registry_);
+  rebuilds_[static_cast<int>(RebuildResult::kOk)] = &rebuilds.Add({{"result", "ok"}});
+  rebuilds_[static_cast<int>(RebuildResult::kDiverged)] = &rebuilds.Add({{"result", "diverged"}});
+  rebuilds_[static_cast<int>(RebuildResult::kRefused)] = &rebuilds.Add({{"result", "refused"}});
+  replayed_steps_ = &BuildCounter()
+                         .Name("lander_rebuild_replayed_steps_total")
+                         .Help("Env steps replayed to rebuild vectors.")
+                         .Register(*registry_)
+                         .Add({});
+  rebuild_duration_ = &BuildHistogram()
+                           .Name("lander_rebuild_duration_seconds")
+                           .Help("Server time of a rebuild, validation to the last replay.")
+                           .Register(*registry_)
+                           .Add({}, kRebuildBuckets);
+  draining_ = &BuildGauge()
+                   .Name("lander_draining")
+                   .Help("1 once the server drains (SIGTERM): Make is refused.")
+                   .Register(*registry_)
+                   .Add({});
+}
+
+void ServerMetrics::RecordRebuild(RebuildResult result, int replayed_steps, double seconds) {
+  rebuilds_[static_cast<int>(result)]->Increment();
+  if (result == RebuildResult::kRefused) return;
+  replayed_steps_->Increment(replayed_steps);
+  rebuild_duration_->Observe(seconds);
+}
+
+void ServerMetrics::SetDraining() { draining_->Set(1); }
 
 }  // namespace lander::server

@@ -19,6 +19,13 @@
 //   lander_rpc_duration_seconds{method,transport}      request latency, handler to finish
 //   lander_rpc_errors_total{method,transport,code}     failed requests by status code
 //   lander_server_info{version}               constant 1
+//   lander_rebuilds_total{result}             Makes with resume entries: ok, diverged (a
+//                                             replay missed its expected observation),
+//                                             refused (invalid, over quota, draining)
+//   lander_rebuild_replayed_steps_total       env steps replayed by rebuilds, ok or diverged
+//   lander_rebuild_duration_seconds           histogram: server time of a rebuild (validation
+//                                             to the last replay), ok or diverged
+//   lander_draining                           gauge: 1 once SIGTERM began the drain
 // With --auth-tokens, server/auth/authenticator.h adds lander_auth_failures_total{reason} to
 // this registry.
 // `transport` is "unary" for the unary RPCs and "session" for requests inside a Session
@@ -47,6 +54,7 @@ namespace lander::server {
 
 enum class Method : int { kGetSpec, kMake, kReset, kStep, kClose, kRender, kCount };
 enum class Transport : int { kUnary, kSession, kCount };
+enum class RebuildResult : int { kOk, kDiverged, kRefused, kCount };
 
 const char* MethodName(Method method);
 const char* TransportName(Transport transport);
@@ -69,11 +77,16 @@ class ServerMetrics {
   void RecordReclaimed(int envs);
   void SessionOpened();
   void SessionClosed();
+  // `seconds` and `replayed_steps` are ignored for kRefused.
+  void RecordRebuild(RebuildResult result, int replayed_steps, double seconds);
+  void SetDraining();
 
  private:
   static constexpr int kNumMethods = static_cast<int>(Method::kCount);
   static constexpr int kNumTransports = static_cast<int>(Transport::kCount);
   static constexpr int kNumCodes = 17;
+
+  void RegisterRebuildMetrics();
 
   std::shared_ptr<prometheus::Registry> registry_;
   prometheus::Counter* steps_;
@@ -87,6 +100,10 @@ class ServerMetrics {
   prometheus::Gauge* sessions_live_;
   prometheus::Counter* reclaimed_;
   prometheus::Histogram* batch_size_;
+  std::array<prometheus::Counter*, static_cast<int>(RebuildResult::kCount)> rebuilds_{};
+  prometheus::Counter* replayed_steps_;
+  prometheus::Histogram* rebuild_duration_;
+  prometheus::Gauge* draining_;
   std::array<std::array<prometheus::Histogram*, kNumTransports>, kNumMethods> rpc_duration_{};
 
   prometheus::Family<prometheus::Counter>* rpc_errors_family_;

@@ -104,7 +104,7 @@ void SessionReactor::Dispatch() {
       return;
     case v1::SessionRequest::kMake:
       method_ = Method::kMake;
-      OnComplete(runner_->Make(caller, request_.make(), reply->mutable_make()));
+      runner_->Make(caller, request_.make(), reply->mutable_make(), this);
       return;
     case v1::SessionRequest::kReset:
       method_ = Method::kReset;
@@ -142,6 +142,7 @@ void SessionReactor::OnComplete(const Status& status) {
     metrics_->RecordRequest(method_, Transport::kSession, status.code(),
                             std::chrono::duration<double>(Clock::now() - start_).count());
   }
+  if (runner_->draining()) current_->set_draining(true);
   running_ = false;
   v1::SessionResponse* reply = std::exchange(current_, nullptr);
   if (broken_) {

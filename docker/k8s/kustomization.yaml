@@ -19,6 +19,7 @@ kind: Kustomization
 
 resources:
   - server-deployment.yaml
+  - server-pdb.yaml
   - server-service.yaml
   - trainer-job.yaml
 

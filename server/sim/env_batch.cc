@@ -17,7 +17,8 @@ EnvBatch::EnvBatch(const VectorEnvSpec& spec)
       needs_reset_(spec.num_envs, 0),
       episode_return_(spec.num_envs, 0.0),
       episode_length_(spec.num_envs, 0),
-      last_obs_(spec.num_envs) {
+      last_obs_(spec.num_envs),
+      began_(spec.num_envs, 0) {
   envs_.reserve(spec.num_envs);
   for (int i = 0; i < spec.num_envs; ++i) {
     envs_.push_back(std::make_unique<LunarLander>(spec.options));
@@ -66,10 +67,9 @@ void EnvBatch::ResetRange(int begin, int end, VectorStep* out) {
       if (!seed.has_value() && !envs_[i]->has_reset() && spec_.seed.has_value()) {
         seed = *spec_.seed + static_cast<uint64_t>(i);
       }
-      last_obs_[i] = envs_[i]->Reset(seed);
-      needs_reset_[i] = 0;
-      episode_return_[i] = 0.0;
-      episode_length_[i] = 0;
+      BeginEpisode(i, envs_[i]->Reset(seed));
+    } else {
+      began_[i] = 0;
     }
     WriteObservation(last_obs_[i], &out->observations[static_cast<size_t>(i) * kObservationSize]);
     out->rewards[i] = 0.0;
@@ -154,12 +154,10 @@ void EnvBatch::StepOne(int i, VectorStep* out, std::vector<EpisodeEnd>* ends) {
   if (ends != nullptr) (*ends)[i] = EpisodeEnd{};
 
   LunarLander& env = *envs_[i];
+  began_[i] = 0;
   if (spec_.autoreset == AutoresetMode::kNextStep && needs_reset_[i]) {
     // Gymnasium's NEXT_STEP: this step only resets; the action is ignored.
-    last_obs_[i] = env.Reset(std::nullopt);
-    needs_reset_[i] = 0;
-    episode_return_[i] = 0.0;
-    episode_length_[i] = 0;
+    BeginEpisode(i, env.Reset(std::nullopt));
     WriteObservation(last_obs_[i], obs_row);
     out->rewards[i] = 0.0;
     out->terminated[i] = 0;
@@ -193,14 +191,55 @@ void EnvBatch::StepOne(int i, VectorStep* out, std::vector<EpisodeEnd>* ends) {
     out->has_final[i] = 1;
     WriteObservation(result.observation,
                      &out->final_observations[static_cast<size_t>(i) * kObservationSize]);
-    last_obs_[i] = env.Reset(std::nullopt);
-    episode_return_[i] = 0.0;
-    episode_length_[i] = 0;
+    BeginEpisode(i, env.Reset(std::nullopt));
     WriteObservation(last_obs_[i], obs_row);
   } else {
     needs_reset_[i] = 1;
     WriteObservation(result.observation, obs_row);
   }
+}
+
+void EnvBatch::BeginEpisode(int i, const Observation& first) {
+  last_obs_[i] = first;
+  needs_reset_[i] = 0;
+  episode_return_[i] = 0.0;
+  episode_length_[i] = 0;
+  began_[i] = 1;
+}
+
+void EnvBatch::ReplayStep(int i, const ReplayLog& log, size_t t, StepResult* out) {
+  // The same calls, with the same float-to-double conversions, as StepOne makes.
+  if (spec_.options.continuous) {
+    (void)envs_[i]->StepContinuous(log.continuous[2 * t], log.continuous[2 * t + 1], out);
+  } else {
+    (void)envs_[i]->StepDiscrete(log.discrete[t], out);
+  }
+}
+
+Status EnvBatch::ReplayEnv(int i, const Pcg64State& start, const ReplayLog& log,
+                           Observation* reached) {
+  BeginEpisode(i, envs_[i]->ResetFrom(start));
+  const size_t steps = spec_.options.continuous ? log.continuous.size() / kContinuousActionSize
+                                                : log.discrete.size();
+  for (size_t t = 0; t < steps; ++t) {
+    if (needs_reset_[i]) {
+      return Status::FailedPrecondition(EnvName(i) + "'s episode ended after " + std::to_string(t) +
+                                        " of its " + std::to_string(steps) + " replayed actions");
+    }
+    StepResult result;
+    ReplayStep(i, log, t, &result);
+    episode_return_[i] += result.reward;
+    ++episode_length_[i];
+    last_obs_[i] = result.observation;
+    if (result.terminated || result.truncated) needs_reset_[i] = 1;
+  }
+  if (needs_reset_[i] && spec_.autoreset == AutoresetMode::kSameStep) {
+    return Status::FailedPrecondition(EnvName(i) +
+                                      "'s episode ended at its last replayed action, which in "
+                                      "SAME_STEP mode would have begun a new episode");
+  }
+  *reached = last_obs_[i];
+  return Status::Ok();
 }
 
 void EnvBatch::WriteObservation(const Observation& obs, float* row) const {

@@ -52,10 +52,34 @@ class EnvBatch {
   // ended in this step (size num_envs).
   void StepRange(int begin, int end, VectorStep* out, std::vector<EpisodeEnd>* ends);
 
+  // Episode starts, for clients that journal their envs to rebuild them elsewhere. After a
+  // ResetRange or StepRange over env i: whether a new episode of env i began in it (a reset,
+  // or an autoreset in NEXT_STEP or SAME_STEP mode), and the RNG state it began from.
+  bool episode_began(int i) const { return began_[i] != 0; }
+  const Pcg64State& episode_start(int i) const { return envs_[i]->episode_start(); }
+
+  // The actions replayed into one env, as the client sent them since its episode began.
+  struct ReplayLog {
+    std::span<const int32_t> discrete;  // discrete vectors: one per step
+    std::span<const float> continuous;  // continuous vectors: [main, lateral] per step
+  };
+  // Rebuilds env i: starts an episode from `start` and steps it through `log`, leaving the
+  // env where the client left it (in NEXT_STEP or DISABLED mode "finished, waiting for a
+  // reset" if the last action ended the episode). Returns its observation in *reached.
+  // REQUIRES: the log has the vector's action kind, valid values and at most
+  // max_episode_steps steps. FAILED_PRECONDITION if the episode ends before the last action
+  // (or at it in SAME_STEP mode, which would have begun a new episode): the log is not this
+  // episode's. Like ResetRange, calls for distinct envs may run concurrently.
+  Status ReplayEnv(int i, const Pcg64State& start, const ReplayLog& log, Observation* reached);
+
  private:
   // FAILED_PRECONDITION for an env never reset, or finished with autoreset DISABLED.
   Status CheckSteppable() const;
   void StepOne(int i, VectorStep* out, std::vector<EpisodeEnd>* ends);
+  // Resets env i's episode bookkeeping after a reset that returned `first`.
+  void BeginEpisode(int i, const Observation& first);
+  // Step `t` of a replay log into env i; its result in *out.
+  void ReplayStep(int i, const ReplayLog& log, size_t t, StepResult* out);
   void WriteObservation(const Observation& obs, float* row) const;
 
   VectorEnvSpec spec_;
@@ -64,6 +88,7 @@ class EnvBatch {
   std::vector<double> episode_return_;
   std::vector<int> episode_length_;
   std::vector<Observation> last_obs_;
+  std::vector<uint8_t> began_;  // 1 where the last range call began a new episode
 
   // The request being executed (set by Prepare*).
   ResetArgs reset_args_;

@@ -90,6 +90,16 @@ Observation LunarLander::Reset(std::optional<uint64_t> seed) {
   } else if (!rng_.has_value()) {
     rng_.emplace(NumpyGenerator::FromEntropy());
   }
+  return StartEpisode();
+}
+
+Observation LunarLander::ResetFrom(const Pcg64State& start) {
+  rng_.emplace(start);
+  return StartEpisode();
+}
+
+Observation LunarLander::StartEpisode() {
+  episode_start_ = rng_->state();
   BuildWorld();
   elapsed_steps_ = 0;
   last_outcome_ = EpisodeOutcome::kNone;

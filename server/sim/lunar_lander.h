@@ -43,6 +43,13 @@ class LunarLander {
   // internal no-op step, as Gymnasium). With a seed the RNG restarts from it; without one the
   // stream carries on (fresh OS entropy if no seed was ever given).
   Observation Reset(std::optional<uint64_t> seed = std::nullopt);
+  // Starts an episode whose random stream begins at `start` (an episode_start() of an env
+  // with the same options), so that the same actions reproduce that episode bit for bit.
+  Observation ResetFrom(const Pcg64State& start);
+  // The RNG's state when the current episode's reset began to draw (after seeding, if the
+  // reset was seeded). With the options and the actions since, it determines the episode.
+  // REQUIRES: has_reset().
+  const Pcg64State& episode_start() const { return episode_start_; }
 
   // One step. FAILED_PRECONDITION before the first Reset; INVALID_ARGUMENT for a discrete
   // action outside 0..3 (StepDiscrete), a non-finite continuous action (StepContinuous), or
@@ -93,6 +100,8 @@ class LunarLander {
     double direction = 0.0;  // -1 left engine, +1 right engine
   };
 
+  // The common part of Reset and ResetFrom, from the RNG as it stands.
+  Observation StartEpisode();
   void BuildWorld();
   void CreateMoon(b2World* world) const;
   // Gymnasium's _create_particle plus the particle's impulse, in the particle world.
@@ -104,6 +113,7 @@ class LunarLander {
 
   const EnvOptions options_;
   std::optional<NumpyGenerator> rng_;
+  Pcg64State episode_start_;
   std::unique_ptr<ContactDetector> contact_detector_;
   std::unique_ptr<b2World> world_;
   b2Body* lander_ = nullptr;       // owned by world_

@@ -24,6 +24,17 @@ __extension__ typedef unsigned __int128 Uint128;
 // significant first.
 std::array<uint32_t, 8> SeedSequenceState8(std::span<const uint32_t> entropy);
 
+// Everything PCG64 carries between draws, as NumPy's bit_generator.state has it: the LCG
+// state and increment, and the buffered high half of the last 64-bit output.
+struct Pcg64State {
+  Uint128 state = 0;
+  Uint128 inc = 1;  // always odd
+  bool has_uint32 = false;
+  uint32_t uinteger = 0;
+
+  friend bool operator==(const Pcg64State&, const Pcg64State&) = default;
+};
+
 // NumPy's PCG64 (XSL-RR 128/64) bit generator, including its 32-bit output buffer.
 class Pcg64 {
  public:
@@ -31,6 +42,14 @@ class Pcg64 {
   explicit Pcg64(uint64_t seed);
   // Seeds from arbitrary entropy words (NumPy's SeedSequence() uses 128 bits of OS entropy).
   explicit Pcg64(std::span<const uint32_t> entropy);
+  // Continues exactly where the generator whose state() this was left off.
+  explicit Pcg64(const Pcg64State& state)
+      : state_(state.state),
+        inc_(state.inc),
+        has_uint32_(state.has_uint32),
+        uinteger_(state.uinteger) {}
+
+  Pcg64State state() const { return {state_, inc_, has_uint32_, uinteger_}; }
 
   uint64_t NextUint64();
   // Low half of a fresh 64-bit output, then its buffered high half on the next call.
@@ -53,6 +72,9 @@ class NumpyGenerator {
   explicit NumpyGenerator(uint64_t seed) : bits_(seed) {}
   // 128 bits from std::random_device, as NumPy takes from the OS when given no seed.
   static NumpyGenerator FromEntropy();
+  // The generator whose state() this was, to draw its stream again.
+  explicit NumpyGenerator(const Pcg64State& state) : bits_(state) {}
+  Pcg64State state() const { return bits_.state(); }
 
   // Generator.random(): [0, 1).
   double Random() { return bits_.NextDouble(); }

@@ -12,6 +12,11 @@ checks the invariants a deployment relies on:
   * the Service the trainer dials is headless, selects the server pods and exposes their grpc and
     metrics ports; the trainer dials it by DNS with its CA and a token from a file;
   * Prometheus annotations point at metrics ports that are bound to all addresses;
+  * a zero-loss rolling update (issue 17): the pod's terminationGracePeriodSeconds exceeds the
+    server's drain timeout (--grace-period, default 5 s) plus any preStop sleep, readiness
+    fails at the first NOT_SERVING answer (failureThreshold 1), rolling updates never take a
+    ready pod down first (maxUnavailable 0), and a PodDisruptionBudget selecting the server
+    pods lets at most one be evicted at a time;
   * the generated Secrets hold what docker/pki/stack-pki.sh made: the trainer's CA verifies the
     server certificate for the Service's name, and the server's token file has the digest of the
     trainer's token;
@@ -207,6 +212,38 @@ class Checker:
             self.no_token_in_spec(c)
         return tmpl
 
+    def drain(self, tmpl):
+        """What a rolling update or node drain needs to lose no env (issue 17)."""
+        pod = tmpl["spec"]
+        c = pod["containers"][0]
+        grace = float(parse_args(c.get("args", [])).get("--grace-period", 5))
+        pre_stop = (((c.get("lifecycle") or {}).get("preStop") or {}).get("exec") or {})
+        cmd = pre_stop.get("command") or []
+        sleep = float(cmd[1]) if len(cmd) == 2 and os.path.basename(cmd[0]) == "sleep" else 0.0
+        budget = pod.get("terminationGracePeriodSeconds", 30)
+        if budget <= grace + sleep:
+            self.fail(f"terminationGracePeriodSeconds {budget} does not exceed the drain timeout "
+                      f"{grace} s + preStop {sleep} s: Kubernetes would SIGKILL a drain on time")
+        if (c.get("readinessProbe") or {}).get("failureThreshold", 3) != 1:
+            self.fail("readinessProbe failureThreshold is not 1: a draining pod stays ready")
+        rolling = (self.r.get("Deployment", SERVER)["spec"].get("strategy") or {}).get(
+            "rollingUpdate") or {}
+        if str(rolling.get("maxUnavailable", "25%")) not in ("0", "0%"):
+            self.fail(f"rolling update maxUnavailable {rolling.get('maxUnavailable')}: a pod may "
+                      "drain before its replacement is ready")
+        pdbs = [d for d in self.r.docs if d["kind"] == "PodDisruptionBudget"]
+        labels = tmpl["metadata"].get("labels", {})
+        fits = [p for p in pdbs
+                if all(labels.get(k) == v
+                       for k, v in p["spec"].get("selector", {}).get("matchLabels", {}).items())
+                and p["spec"].get("selector", {}).get("matchLabels")]
+        if not fits:
+            self.fail("no PodDisruptionBudget selects the server pods")
+        elif str(fits[0]["spec"].get("maxUnavailable", "")) != "1" and \
+                "minAvailable" not in fits[0]["spec"]:
+            self.fail(f"PodDisruptionBudget {fits[0]['metadata']['name']} does not bound "
+                      "evictions to one pod at a time")
+
     def service(self, server_tmpl):
         svc = self.r.get("Service", SERVER)
         if svc is None:
@@ -289,6 +326,8 @@ class Checker:
 
     def run(self):
         tmpl = self.server()
+        if tmpl is not None:
+            self.drain(tmpl)
         ports = self.service(tmpl)
         files = self.trainer(ports)
         if files is not None and not self.problems:
@@ -361,6 +400,17 @@ MUTATIONS = {
                                                     "dns:///elsewhere:50051"),
     "trainer's token not in auth-tokens": replace_in_auth_tokens,
     "server certificate not for lander-server": swap_server_cert_for_ca,
+    "pod grace period shorter than the drain": lambda d: find(d, "Deployment", SERVER)["spec"][
+        "template"]["spec"].update(terminationGracePeriodSeconds=20),
+    "preStop sleep eats the grace period": lambda d: server_c(d).update(
+        lifecycle={"preStop": {"exec": {"command": ["sleep", "20"]}}}),
+    "readiness slow to see a drain": lambda d: server_c(d)["readinessProbe"].update(
+        failureThreshold=3),
+    "rolling update takes a pod down first": lambda d: find(d, "Deployment", SERVER)["spec"][
+        "strategy"]["rollingUpdate"].update(maxUnavailable=1),
+    "no PodDisruptionBudget": lambda d: d.remove(find(d, "PodDisruptionBudget", SERVER)),
+    "PodDisruptionBudget selects other pods": lambda d: find(d, "PodDisruptionBudget", SERVER)[
+        "spec"]["selector"].update(matchLabels={"app": "other"}),
 }
 
 

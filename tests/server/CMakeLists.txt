@@ -5,11 +5,13 @@ target_link_libraries(server_test_util PUBLIC lander_test_support lander_proto l
   gRPC::grpc++ GTest::gtest)
 
 add_executable(server_unit_tests registry_test.cc proto_convert_test.cc request_runner_test.cc
+                                 resume_test.cc
                                  memory_trimmer_test.cc)
 target_link_libraries(server_unit_tests PRIVATE lander_service GTest::gtest_main)
 gtest_discover_tests(server_unit_tests PROPERTIES LABELS unit)
 
-add_executable(server_integration_tests wire_contract_test.cc lifecycle_test.cc)
+add_executable(server_integration_tests wire_contract_test.cc lifecycle_test.cc
+                                        resume_wire_test.cc)
 target_link_libraries(server_integration_tests PRIVATE server_test_util GTest::gtest_main)
 target_compile_definitions(server_integration_tests PRIVATE
   PROMTOOL_PATH="/usr/bin/promtool")

@@ -75,7 +75,9 @@ uint64_t RunSession(RequestRunner* runner, const Caller& caller, int num_envs, u
   make.set_seed(seed);
   make.mutable_options()->set_render(render);
   v1::MakeResponse made;
-  const Status made_status = runner->Make(caller, make, &made);
+  Waiter make_done;
+  runner->Make(caller, make, &made, make_done.completion());
+  const Status made_status = make_done.Wait();
   EXPECT_TRUE(made_status.ok()) << made_status.ToString();
   v1::ResetRequest reset;
   reset.set_vector_id(made.vector_id());
@@ -208,7 +210,9 @@ TEST(RequestRunnerConcurrencyTest, SessionEndsAndTheReaperRaceWithRequests) {
         v1::MakeRequest make;
         make.set_num_envs(t < 2 ? 4 : 1);
         v1::MakeResponse made;
-        ASSERT_TRUE(f.runner.Make(caller, make, &made).ok());
+        Waiter make_done;
+        f.runner.Make(caller, make, &made, make_done.completion());
+        ASSERT_TRUE(make_done.Wait().ok());
         StepUntilRefused(&f.runner, caller, made.vector_id(), make.num_envs(), &refused);
         if (session != 0) f.runner.CloseSession(session);
         if (session == 0) std::this_thread::sleep_for(std::chrono::milliseconds(30));

@@ -2,6 +2,7 @@ add_executable(sim_tests
   numpy_random_test.cc
   lunar_lander_test.cc
   vector_env_test.cc
+  replay_test.cc
   worker_pool_test.cc
   fidelity_test.cc
 )
