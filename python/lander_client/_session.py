@@ -72,6 +72,11 @@ class Session:
     def broken(self):
         return self._broken is not None
 
+    def gone(self):
+        """Whether the stream has ended (broken, or finished by the server, e.g. because it
+        went away), without reading from it."""
+        return self._broken is not None or (not self._ended and self._responses.done())
+
     def end(self):
         """Half-closes the stream and waits for the server to finish it. Idempotent."""
         if self._ended:

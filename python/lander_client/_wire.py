@@ -17,6 +17,8 @@ from lander_client import lander_pb2 as pb
 _REQ_STEP = 4
 _RESP_RESET = 3
 _RESP_STEP = 4
+_RESET_EPISODE_STARTS = 2  # ResetResponse.episode_starts
+_STEP_EPISODE_STARTS = 7  # StepResponse.episode_starts
 _WIRE_VARINT, _WIRE_I64, _WIRE_LEN, _WIRE_I32 = 0, 1, 2, 5
 
 
@@ -73,9 +75,10 @@ def _read_varint(data, pos):
         shift += 7
 
 
-def _fields(data, start, end):
+def _fields(data, start, end, repeated=None):
     """{field number: [start, end)} of the length-delimited fields in data[start:end], or
-    None if any field is not length-delimited or appears twice (then protobuf decodes it)."""
+    None if any field is not length-delimited or appears twice (then protobuf decodes it).
+    Field `repeated` may appear any number of times: {repeated: [spans]}."""
     out = {}
     pos = start
     while pos < end:
@@ -84,11 +87,23 @@ def _fields(data, start, end):
             return None
         length, pos = _read_varint(data, pos)
         number = tag >> 3
-        if number in out:
+        if number == repeated:
+            out.setdefault(number, []).append((pos, pos + length))
+        elif number in out:
             return None
-        out[number] = (pos, pos + length)
+        else:
+            out[number] = (pos, pos + length)
         pos += length
     return out if pos == end else None
+
+
+def _episode_starts(data, spans):
+    """[(env_index, state bytes)] of EpisodeStart messages at `spans` of `data`."""
+    starts = []
+    for begin, end in spans or ():
+        start = pb.EpisodeStart.FromString(data[begin:end])
+        starts.append((start.env_index, start.state))
+    return starts
 
 
 def _array(data, span, dtype, count):
@@ -104,7 +119,7 @@ class StepReply:
     """A step or reset result as NumPy arrays (owned, writable)."""
 
     __slots__ = ("observations", "rewards", "terminated", "truncated", "has_final",
-                 "final_observations")
+                 "final_observations", "episode_starts", "draining")
 
     def __init__(self, num_envs):
         self.observations = np.zeros((num_envs, 8), np.float32)
@@ -113,20 +128,26 @@ class StepReply:
         self.truncated = np.zeros(num_envs, np.bool_)
         self.has_final = np.zeros(num_envs, np.bool_)
         self.final_observations = np.zeros((0, 8), np.float32)
+        self.episode_starts = []  # [(env_index, EpisodeStart.state)], journaled vectors only
+        self.draining = False
 
 
 def _fast_step(data, num_envs, start, end, is_reset):
-    fields = _fields(data, start, end)
+    starts_field = _RESET_EPISODE_STARTS if is_reset else _STEP_EPISODE_STARTS
+    fields = _fields(data, start, end, starts_field)
     if fields is None:
         return None
     obs = _array(data, fields.get(1), "<f4", num_envs * 8)
-    if is_reset:  # ResetResponse has only observations
-        if obs is None or len(fields) != 1:
+    if is_reset:  # ResetResponse has observations and episode starts
+        if obs is None or len(fields) != 1 + (starts_field in fields):
             return None
         reply = StepReply(num_envs)
         reply.observations = obs.reshape(num_envs, 8)
+        reply.episode_starts = _episode_starts(data, fields.get(starts_field))
         return reply
     reply = StepReply.__new__(StepReply)
+    reply.draining = False
+    reply.episode_starts = _episode_starts(data, fields.get(starts_field))
     rewards = _array(data, fields.get(2), "<f8", num_envs)
     terminated = _array(data, fields.get(3), np.uint8, num_envs)
     truncated = _array(data, fields.get(4), np.uint8, num_envs)
@@ -164,12 +185,14 @@ def _slow_step(step, num_envs):
     if len(step.has_final_observation):
         reply.has_final = np.array(step.has_final_observation, np.bool_)
         reply.final_observations = np.array(step.final_observations, np.float32).reshape(-1, 8)
+    reply.episode_starts = [(e.env_index, e.state) for e in step.episode_starts]
     return reply
 
 
 def decode(data, num_envs):
     """(kind, value) of a SessionResponse: ("step" | "reset", StepReply) on the fast path,
-    else the oneof name and the decoded sub-message (e.g. ("error", pb.Error))."""
+    else the oneof name and the decoded sub-message (e.g. ("error", pb.Error)). A step or
+    reset reply from a draining server has StepReply.draining set."""
     if data:
         tag, pos = _read_varint(data, 0)
         number = tag >> 3
@@ -183,7 +206,9 @@ def decode(data, num_envs):
     kind = response.WhichOneof("response")
     value = getattr(response, kind) if kind else None
     if kind in ("step", "reset"):
-        return kind, _slow_step(value, num_envs)
+        reply = _slow_step(value, num_envs)
+        reply.draining = response.draining
+        return kind, reply
     return kind, value
 
 

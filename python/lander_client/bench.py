@@ -6,6 +6,10 @@ batches) and `lander-sim bench`, and Gymnasium's SyncVectorEnv/AsyncVectorEnv wh
 is importable. Measurements take turns in rounds so that load changes on a shared machine
 hit every column alike. Prints a table and the issue's targets (not asserted).
 
+With --journal-overhead it measures instead the cost of resumption's journal: the same
+batches with resume=True and resume=False side by side (unary steps, one stream), and the
+ratio (issue 17's target: at most 2% fewer env steps/s).
+
 Without --address it starts its own lander-server on a free loopback port (found as
 --server-binary, $LANDER_SERVER_BINARY, `lander-server` on PATH, or build/server/).
 """
@@ -131,6 +135,8 @@ def run(args):
                    "build/client/lander-client")
     sim = _find("lander-sim", args.sim, "LANDER_SIM_BINARY", "build/server/sim/lander-sim")
     try:
+        if args.journal_overhead:
+            return _measure_journal(args, address)
         return _measure(args, address, client, sim)
     finally:
         if server is not None:
@@ -186,7 +192,50 @@ def _measure(args, address, client, sim):
             "rounds": args.rounds, "cpp_client": client}
 
 
+def _measure_journal(args, address):
+    """{batch: {"on": [steps/s per round], "off": [...]}}: the journal on and off in turns."""
+    rng = np.random.default_rng(0)
+    slice_seconds = args.seconds / args.rounds
+    envs = {(b, on): lander_client.RemoteVectorEnv(b, address, resume=on,
+                                                   client_id=f"bench-journal-{b}-{on}")
+            for b in args.batches for on in (True, False)}
+    actions = {b: [rng.integers(0, 4, b) for _ in range(64)] for b in args.batches}
+    figures = {b: {"on": [], "off": []} for b in args.batches}
+    try:
+        for (b, _), env in envs.items():
+            env.reset(seed=0)
+            _python_cell(env, 0.1, actions[b])
+        for _ in range(args.rounds):
+            for (b, on), env in envs.items():
+                figures[b]["on" if on else "off"].append(
+                    _python_cell(env, slice_seconds, actions[b]))
+        journaled = {b: envs[(b, True)]._journal is not None for b in args.batches}
+    finally:
+        for env in envs.values():
+            env.close()
+    return {"address": address, "journal": figures, "journaled": journaled,
+            "seconds": args.seconds, "rounds": args.rounds, "load": os.getloadavg()}
+
+
+def report_journal(r, out=sys.stdout):
+    p = print
+    p(f"lander_client bench --journal-overhead: server {r['address']}, {os.cpu_count()} cores, "
+      f"load average {r['load'][0]:.2f}, {r['seconds']:g} s per cell in {r['rounds']} turns, "
+      f"unary steps, one stream, discrete random actions, autoreset NEXT_STEP", file=out)
+    p("  batch  journal off  journal on   on/off  per-round on/off", file=out)
+    for b, cells in r["journal"].items():
+        on, off = _mean(cells["on"]), _mean(cells["off"])
+        rounds = " ".join(f"{a / o:.3f}" for a, o in zip(cells["on"], cells["off"]))
+        p(f"  {b:5d}  {off:11.0f}  {on:10.0f}   {on / off:6.3f}  {rounds}"
+          + ("" if r["journaled"][b] else "  (server without resume: journal inactive)"),
+          file=out)
+    p("  (env steps/s; target: on/off >= 0.98 at batch 1 and 64; printed, not asserted)",
+      file=out)
+
+
 def report(r, out=sys.stdout):
+    if "journal" in r:
+        return report_journal(r, out)
     p = print
     p(f"lander_client bench: server {r['address']}, {os.cpu_count()} cores, {r['seconds']:g} s "
       f"per cell in {r['rounds']} turns, discrete random actions, autoreset NEXT_STEP", file=out)
@@ -257,6 +306,8 @@ def main(argv=None):
     parser.add_argument("--streams", default="1,2")
     parser.add_argument("--transports", default="unary,session",
                         help="RemoteVectorEnv step_transport values to measure")
+    parser.add_argument("--journal-overhead", action="store_true",
+                        help="measure resume=True against resume=False instead")
     parser.add_argument("--json", help="also write the figures here")
     args = parser.parse_args(argv)
     args.batches = [int(b) for b in args.batches.split(",")]
@@ -266,7 +317,7 @@ def main(argv=None):
     report(result)
     if args.json:
         serializable = dict(result)
-        if result["gymnasium"]:
+        if result.get("gymnasium"):
             serializable["gymnasium"] = {f"{m}x{b}": v for (m, b), v in result["gymnasium"].items()}
         with open(args.json, "w") as f:
             json.dump(serializable, f, indent=1)

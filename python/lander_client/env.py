@@ -52,6 +52,11 @@ class RemoteEnv(StreamOwner, _EnvBase):
     def closed(self):
         return self._vector.closed
 
+    @property
+    def stats(self):
+        """What resumption did (lander_client._journal.ResumeStats): see RemoteVectorEnv."""
+        return self._vector.stats
+
     def reset(self, *, seed=None, options=None):
         """(observation (8,) float32, info {}). seed: None or a non-negative int."""
         obs, _ = self._vector.reset(seed=None if seed is None else [seed])

@@ -169,6 +169,11 @@ class SB3VecEnv(StreamOwner, _VecEnvBase):
         return tile_images(images)
 
     @property
+    def stats(self):
+        """What resumption did (lander_client._journal.ResumeStats): see RemoteVectorEnv."""
+        return self.venv.stats
+
+    @property
     def unwrapped(self):
         return self
 

@@ -14,13 +14,25 @@ refused request (InvalidArgumentError, ...) changes nothing and the env stays us
 several streams, actions are checked here first so that no part is stepped when another
 part would refuse.
 
+Resumption (resume=True, the default): the env keeps, per env, what a rebuild needs since
+its episode began (lander_client._journal). When a stream breaks, the server restarts, a call
+returns UNAVAILABLE or the server says it is draining, the envs are rebuilt on the same
+target (another replica where it names several) and the call finishes there; the caller sees
+latency. `stats` counts what that did. docs/python.md, "Resumption".
+
 Thread-safety: one thread at a time. Not picklable (it owns live streams): make one in each
 process instead.
 """
 
+import dataclasses
+import logging
+import random
+import time
+
 import grpc
 import numpy as np
 
+from lander_client import _journal
 from lander_client import _wire
 from lander_client import connection as conn
 from lander_client import errors
@@ -43,16 +55,37 @@ _AUTORESET_PROTO = {
 RENDER_FPS = 50  # LunarLander's metadata["render_fps"]
 STEP_METHOD = "/lander.v1.LanderService/Step"
 STEP_TRANSPORTS = ("unary", "session")
+DRAINING_KEY = "x-lander-draining"  # trailing metadata of a draining server's unary replies
+RESUME_CAPABILITY = "resume"
+# Faults a rebuild can cure when met while rebuilding: try again (another replica, or the
+# same one back) until resume_timeout. FAILED_PRECONDITION / INVALID_ARGUMENT: refused.
+_RETRY_CODES = (grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED,
+                grpc.StatusCode.RESOURCE_EXHAUSTED, grpc.StatusCode.CANCELLED,
+                grpc.StatusCode.UNKNOWN, grpc.StatusCode.INTERNAL)
+# Codes of a broken stream, or of a unary call whose session has ended, that mean the
+# server went away (a live session's NOT_FOUND is the caller's error, not a fault).
+_GONE_CODES = _RETRY_CODES[:2] + (grpc.StatusCode.NOT_FOUND,) + _RETRY_CODES[3:]
+_FIRST_BACKOFF, _MAX_BACKOFF = 0.05, 1.0  # seconds between rebuild attempts, doubling
+_DRAIN_RETRY = 0.2  # seconds before moving off a draining server is tried again
+_LOG = logging.getLogger("lander_client")
 
 
 def _identity(data):
     return data
 
 
+def _draining(call):
+    """Whether a unary call's trailing metadata says the server is draining."""
+    metadata = call.trailing_metadata()
+    return bool(metadata) and any(key == DRAINING_KEY for key, _ in metadata)
+
+
 class _Part:
     """One server-side vector on its own Session: envs offset .. offset + num_envs - 1."""
 
     def __init__(self, channel, session, vector_id, offset, num_envs, unary):
+        self.draining = False  # the server said it drains: move when it can
+        self.next_move = 0.0  # time.monotonic() before which no move is tried
         self.channel = channel
         self.session = session
         self.vector_id = vector_id
@@ -79,6 +112,27 @@ class _Part:
     def abort(self):
         """Cancels the stream (the server then closes the vector) without waiting."""
         self.session.abort()  # channel.close() could block at interpreter exit
+
+    def gone(self, wait):
+        """Whether this part's session has ended (its vector with it), waiting up to `wait`
+        seconds for gRPC to notice a server that went away."""
+        deadline = time.monotonic() + wait
+        while not self.session.gone():
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.01)
+        return True
+
+
+def _rotated(address, shift):
+    """`address` with its list of addresses ("ipv4:a,b,c") rotated by `shift`, so that a
+    rebuild with pick_first does not go back to a draining replica listed first."""
+    scheme, sep, rest = address.partition(":")
+    if scheme not in ("ipv4", "ipv6") or "," not in rest:
+        return address
+    hosts = rest.split(",")
+    shift %= len(hosts)
+    return scheme + sep + ",".join(hosts[shift:] + hosts[:shift])
 
 
 def env_options(continuous, gravity, enable_wind, wind_power, turbulence_power,
@@ -113,8 +167,13 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                  gravity=None, enable_wind=False, wind_power=None, turbulence_power=None,
                  max_episode_steps=None, autoreset_mode=spaces.AutoresetMode.NEXT_STEP,
                  render_mode=None, streams=1, step_transport="unary", step_timeout=60.0,
-                 connection=None, **connection_options):
+                 resume=True, resume_timeout=30.0, connection=None, **connection_options):
         self._parts = []
+        self._journal = None
+        self._resume = bool(resume)
+        self._resume_timeout = float(resume_timeout)
+        self._refused = False  # a rebuild was refused: faults surface from now on
+        self.stats = _journal.ResumeStats()
         self.closed = True
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs must be an int, got {num_envs!r}")
@@ -139,6 +198,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                                     turbulence_power, max_episode_steps,
                                     render_mode == "rgb_array")
         self._step_pending = False
+        self._sent = None  # the actions of the step in progress, flat
         self._finished = np.zeros(max(self.num_envs, 0), np.bool_)
         self.closed = False
         try:
@@ -147,36 +207,47 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
             self.close()
             raise
         self._make_spaces()
+        if self._journaled:
+            self._journal = _journal.Journal(self.num_envs, self.max_episode_steps,
+                                             self.continuous)
 
     # ---- construction -----------------------------------------------------------------------
 
     def _open(self, streams, mode):
-        metadata = self._metadata = self.connection.metadata()
+        self._metadata = self.connection.metadata()
+        self._autoreset = _AUTORESET_PROTO[mode.value]
         sizes = [self.num_envs // streams + (k < self.num_envs % streams)
                  for k in range(streams)]
         offset = 0
         for k, size in enumerate(sizes):
-            channel = conn.make_channel(self.connection, connection_index=k)
-            try:
-                conn.wait_ready(channel, self.connection)
-                session = Session(channel, metadata)
-            except BaseException:
-                channel.close()
-                raise
-            try:
-                if k == 0:
-                    self.server_spec = session.call(pb.SessionRequest(
-                        get_spec=pb.GetSpecRequest()))
-                made = session.call(pb.SessionRequest(make=pb.MakeRequest(
-                    options=self._options, num_envs=size if self.num_envs > 0 else self.num_envs,
-                    autoreset_mode=_AUTORESET_PROTO[mode.value])))
-            except BaseException:
-                session.end()
-                channel.close()
-                raise
-            self._parts.append(_Part(channel, session, made.vector_id, offset, size,
-                                     self.step_transport == "unary"))
+            self._parts.append(self._open_part(k, offset, size, self.connection))
             offset += size
+
+    def _open_part(self, k, offset, size, connection, resume=()):
+        """A new session and vector for envs offset .. offset + size - 1 (the first one also
+        fetches the Spec); with `resume`, rebuilt from those pb.EnvResume entries."""
+        channel = conn.make_channel(connection, connection_index=k)
+        try:
+            conn.wait_ready(channel, connection)
+            session = Session(channel, self._metadata)
+        except BaseException:
+            channel.close()
+            raise
+        try:
+            if not self._parts:
+                self.server_spec = session.call(pb.SessionRequest(
+                    get_spec=pb.GetSpecRequest()))
+                self._journaled = (self._resume and self.num_envs > 0 and
+                                   RESUME_CAPABILITY in self.server_spec.capabilities)
+            made = session.call(pb.SessionRequest(make=pb.MakeRequest(
+                options=self._options, num_envs=size if self.num_envs > 0 else self.num_envs,
+                autoreset_mode=self._autoreset, journal=self._journaled, resume=resume)))
+        except BaseException:
+            session.end()
+            channel.close()
+            raise
+        return _Part(channel, session, made.vector_id, offset, size,
+                     self.step_transport == "unary")
 
     def _make_spaces(self):
         box = self.server_spec.observation_space
@@ -264,7 +335,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
         return phases
 
     def _reset_once(self, seeds, mask):
-        for part in self._parts:
+        def request_for(part):
             request = pb.SessionRequest()
             reset = request.reset
             reset.vector_id = part.vector_id
@@ -273,8 +344,11 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                 reset.seeds.extend(int(s) for s in seeds[window])
             if mask is not None:
                 reset.mask.extend(bool(m) for m in mask[window])
-            part.session.send(request.SerializeToString())
-        replies = self._receive_all("reset")
+            return request.SerializeToString()
+
+        for part in self._parts:
+            part.session.send(request_for(part))
+        replies = self._receive_all("reset", request_for)
         return self._concat([r.observations for r in replies])
 
     # ---- step -------------------------------------------------------------------------------
@@ -301,7 +375,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
         if self.step_transport == "unary":
             futures, self._futures = self._futures, None
             return self._step_result(self._unary_replies(futures))
-        return self._step_result(self._receive_all("step"))
+        return self._step_result(self._receive_all("step", self._step_request))
 
     def step(self, actions):
         """One action per env (ints for Discrete(4), [main, lateral] pairs for the continuous
@@ -315,34 +389,71 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                                         metadata=self._metadata)
                  for part, request in zip(self._parts[1:], requests[1:])]
         first = self._parts[0].unary_step
-        calls.insert(0, lambda: first(requests[0], timeout=self._step_timeout,
-                                      metadata=self._metadata))
+        calls.insert(0, lambda: first.with_call(requests[0], timeout=self._step_timeout,
+                                                metadata=self._metadata))
         return self._step_result(self._unary_replies(calls))
 
     def _step_requests(self, actions):
+        """The step's StepRequest bytes, one per part (kept for a rebuild's resend)."""
         self._check_idle()
         actions = self._action_array(actions)
         if len(self._parts) > 1:
             self._check_actions(actions)
+        self._sent = actions
+        return [self._step_request(part) for part in self._parts]
+
+    def _step_window(self, part):
         width = 2 if self.continuous else 1
-        requests = []
-        for part in self._parts:
-            window = actions[part.offset * width:(part.offset + part.num_envs) * width]
-            requests.append(part.encoder.continuous(window) if self.continuous else
-                            part.encoder.discrete(window))
-        return requests
+        return self._sent[part.offset * width:(part.offset + part.num_envs) * width]
+
+    def _step_request(self, part):
+        window = self._step_window(part)
+        return (part.encoder.continuous(window) if self.continuous else
+                part.encoder.discrete(window))
 
     def _unary_replies(self, calls):
-        """Replies of unary steps (futures, or callables for blocking calls), in part order;
-        waits for all, then raises the first error."""
+        """Replies of unary steps (futures, or callables for blocking calls returning
+        (response, call)), in part order; waits for all, rebuilds the parts whose server went
+        away, then raises the first error."""
         replies, failure = [], None
-        for part, call in zip(self._parts, calls):
+        for index, call in enumerate(calls):
+            part = self._parts[index]
             try:
-                data = call() if callable(call) and not hasattr(call, "result") else call.result()
-                replies.append(_wire.decode_step_response(data, part.num_envs))
+                if callable(call) and not hasattr(call, "result"):
+                    data, call = call()
+                else:
+                    data = call.result()
+                reply = _wire.decode_step_response(data, part.num_envs)
+                if self._journal is not None:
+                    reply.draining = _draining(call)
             except grpc.RpcError as error:
-                failure = failure or errors.from_rpc_error(error)
+                fault = errors.from_rpc_error(error)
+                try:
+                    reply = self._recover(index, fault, self._unary_step_on)
+                except errors.LanderError as error:
+                    failure = failure or error
+                    continue
+            replies.append(self._record_step(self._parts[index], reply))
+        self._move_draining()
         return self._raise_or(replies, failure)
+
+    def _unary_step_on(self, part):
+        """The current step sent again to `part` (rebuilt) as a blocking unary call."""
+        try:
+            data, call = part.unary_step.with_call(
+                self._step_request(part), timeout=self._step_timeout, metadata=self._metadata)
+        except grpc.RpcError as error:
+            raise errors.from_rpc_error(error) from None
+        reply = _wire.decode_step_response(data, part.num_envs)
+        reply.draining = _draining(call)
+        return reply
+
+    def _record_step(self, part, reply):
+        if self._journal is not None:
+            self._journal.record_step(part.offset, self._step_window(part), reply)
+            if reply.draining:
+                part.draining = True
+        return reply
 
     def _step_result(self, replies):
         if len(replies) == 1:
@@ -454,24 +565,147 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
             raise errors.FailedPreconditionError(
                 "a step_async is pending: call step_wait before anything else")
 
-    def _receive_all(self, kind):
-        """One reply from every part (all are drained even if one failed); raises the first
-        error."""
+    def _receive_all(self, kind, request_for):
+        """One reply from every part (all are drained even if one failed), the parts whose
+        stream broke rebuilt and their request (request_for(part): the serialized
+        SessionRequest) sent again; raises the first error."""
         replies, failure = [], None
-        for part in self._parts:
+        for index, part in enumerate(self._parts):
             try:
-                got, value = _wire.decode(part.session.receive(), part.num_envs)
+                try:
+                    value = self._receive(part, kind)
+                except errors.LanderError as fault:
+                    if not part.session.broken:  # an in-band refusal: the caller's error
+                        raise
+
+                    def resend(new_part):
+                        new_part.session.send(request_for(new_part))
+                        return self._receive(new_part, kind)
+
+                    value = self._recover(index, fault, resend)
             except errors.LanderError as error:
                 failure = failure or error
                 continue
-            if got == "error":
-                failure = failure or errors.error_for(value.code, value.message)
-            elif got != kind:
-                failure = failure or errors.LanderError(
-                    f"expected a {kind} reply from the server, got {got!r}")
-            else:
-                replies.append(value)
+            part = self._parts[index]
+            if self._journal is not None:
+                if kind == "step":
+                    self._record_step(part, value)
+                else:
+                    self._journal.record_reset(part.offset, value)
+                    part.draining = part.draining or value.draining
+            replies.append(value)
+        self._move_draining()
         return self._raise_or(replies, failure)
+
+    @staticmethod
+    def _receive(part, kind):
+        got, value = _wire.decode(part.session.receive(), part.num_envs)
+        if got == "error":
+            raise errors.error_for(value.code, value.message)
+        if got != kind:
+            raise errors.LanderError(f"expected a {kind} reply from the server, got {got!r}")
+        return value
+
+    # ---- resumption -------------------------------------------------------------------------
+
+    def _can_rebuild(self, part, fault):
+        """Whether `fault` (met by a call on `part`) means the part's server went away: its
+        stream broke, a call found no server, or a call found no vector (NOT_FOUND) on a
+        server whose session with this part has ended (a new process)."""
+        if self._journal is None or self._refused or self.closed:
+            return False
+        if fault.code not in _GONE_CODES:
+            return False
+        if part.session.broken or fault.code is grpc.StatusCode.UNAVAILABLE:
+            return True
+        return part.gone(wait=1.0)
+
+    def _recover(self, index, fault, finish):
+        """Rebuilds part `index` after `fault` and returns finish(new part), the caller's call
+        made again there; again while faults a rebuild can cure recur, until resume_timeout.
+        Raises `fault` (or the refusal) when the fault is not one to rebuild for."""
+        if not self._can_rebuild(self._parts[index], fault):
+            raise fault
+        deadline = time.monotonic() + self._resume_timeout
+        while True:
+            part = self._rebuild(index, fault, deadline)
+            try:
+                return finish(part)
+            except errors.LanderError as error:
+                if not self._can_rebuild(part, error) or time.monotonic() >= deadline:
+                    raise
+                fault = error
+
+    def _rebuild(self, index, fault, deadline, attempts=None):
+        """Replaces part `index` by a vector rebuilt from the journal on a new session (at most
+        `attempts` tries, else until `deadline`). Gives up by raising `fault` with the reason
+        (counted and logged); a refusal also stops later rebuilds."""
+        old = self._parts[index]
+        began = time.monotonic()
+        try:
+            resume = (self._journal.resume_entries(old.offset, old.num_envs)
+                      if self._journal.has_episodes(old.offset, old.num_envs) else ())
+        except _journal.NotResumable as reason:
+            self._give_up(fault, str(reason), refused=True)
+        delay, attempt, shift = _FIRST_BACKOFF, 0, random.randrange(1 << 16)
+        while True:
+            attempt += 1
+            remaining = max(deadline - time.monotonic(), 0.05)
+            target = dataclasses.replace(
+                self.connection, address=_rotated(self.connection.address, shift + attempt),
+                connect_timeout=min(self.connection.connect_timeout, remaining))
+            try:
+                part = self._open_part(index, old.offset, old.num_envs, target, resume)
+                break
+            except errors.LanderError as error:
+                refused = error.code in (grpc.StatusCode.FAILED_PRECONDITION,
+                                         grpc.StatusCode.INVALID_ARGUMENT)
+                if (refused or error.code not in _RETRY_CODES or attempt == attempts or
+                        time.monotonic() + delay >= deadline):
+                    self._give_up(fault, f"{error} (after {attempt} attempts)", refused, error,
+                                  log=_LOG.debug if attempts == 1 and not refused else None)
+            time.sleep(delay)
+            delay = min(2 * delay, _MAX_BACKOFF)
+        self._parts[index] = part
+        if old.draining and not old.session.gone():
+            old.close()  # tell the draining server we are gone
+        else:
+            old.abort()
+        took = time.monotonic() - began
+        replayed = self._journal.replay_steps(old.offset, old.num_envs) if resume else 0
+        self.stats.rebuilds += 1
+        self.stats.replayed_steps += replayed
+        self.stats.rebuild_seconds += took
+        self.stats.last_rebuild_seconds = took
+        _LOG.info("lander_client: rebuilt envs %d..%d (%d steps replayed) in %.3f s after %s",
+                  old.offset, old.offset + old.num_envs - 1, replayed, took, fault)
+        return part
+
+    def _give_up(self, fault, reason, refused, cause=None, log=None):
+        self.stats.rebuild_failures += 1
+        self._refused = self._refused or refused
+        (log or _LOG.warning)("lander_client: could not rebuild the envs after %s: %s",
+                              fault, reason)
+        raise errors.error_for(fault.code, f"{fault.details} (rebuilding the envs on a server "
+                                           f"failed: {reason})") from cause
+
+    def _move_draining(self):
+        """Moves the parts whose server said it drains to another server (one attempt each;
+        on failure they stay and the move is tried again later)."""
+        if self._journal is None:
+            return
+        now = time.monotonic()
+        for index, part in enumerate(self._parts):
+            if not part.draining or now < part.next_move or self._refused:
+                continue
+            fault = errors.UnavailableError("the server is draining")
+            try:
+                self._rebuild(index, fault, now + self.connection.connect_timeout, attempts=1)
+                self.stats.drains += 1
+            except errors.LanderError:
+                if not self._refused:  # not a failure: the old vector still works
+                    self.stats.rebuild_failures -= 1
+                part.next_move = time.monotonic() + _DRAIN_RETRY
 
     def _raise_or(self, replies, failure):
         if failure is not None:

@@ -10,6 +10,7 @@ import os
 import re
 import select
 import signal
+import socket
 import subprocess
 import time
 import urllib.request
@@ -101,3 +102,55 @@ class ModuleServer:
         if server is None:
             raise AttributeError(f"{name}: the module's lander-server is not running")
         return getattr(server, name)
+
+
+def free_port():
+    """A loopback TCP port nobody listens on now (the kernel's pick)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Replica:
+    """A lander-server that keeps its port across kill() / terminate() and restart(), as a
+    replica behind a fixed address does. `args` are extra lander-server flags."""
+
+    def __init__(self, *args):
+        self._args = args
+        self.port = free_port()
+        self.address = f"127.0.0.1:{self.port}"
+        self.server = None
+        self.restart()
+
+    def restart(self):
+        # The port may linger for a moment after the old process exits: retry briefly.
+        for attempt in range(50):
+            try:
+                self.server = ServerProcess("--listen", self.address, *self._args)
+                return
+            except RuntimeError:
+                if attempt == 49:
+                    raise
+                time.sleep(0.1)
+
+    def kill(self):
+        """SIGKILL: the process dies at once, its envs with it."""
+        self.server.process.kill()
+        self.server.process.wait()
+        self.server.process.stdout.close()
+
+    def terminate(self, timeout=30):
+        """SIGTERM: the server drains (clients move) and exits; returns its exit code."""
+        self.server.process.send_signal(signal.SIGTERM)
+        code = self.server.process.wait(timeout=timeout)
+        self.server.process.stdout.close()
+        return code
+
+    def stop(self):
+        if self.server is not None and self.server.process.poll() is None:
+            self.server.stop()
+
+
+def address_list(replicas):
+    """The gRPC target naming every replica ("ipv4:a:p,b:q,...")."""
+    return "ipv4:" + ",".join(r.address for r in replicas)

@@ -115,7 +115,8 @@ class ErrorTest(unittest.TestCase):
 
     def test_server_gone_mid_session(self):
         server = ServerProcess()
-        envs = lc.RemoteVectorEnv(2, server.address)
+        # No server comes back: the rebuild gives up after resume_timeout, the fault surfaces.
+        envs = lc.RemoteVectorEnv(2, server.address, resume_timeout=1.0)
         envs.reset(seed=0)
         server.process.send_signal(signal.SIGKILL)
         server.stop()
