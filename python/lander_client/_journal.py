@@ -51,7 +51,9 @@ class Journal:
         self.counts = np.zeros(num_envs, np.int64)
         self.last_obs = np.zeros((num_envs, 8), np.float32)
         self._rows = np.arange(num_envs)
-        self._actions = self._allocate(min(self.limit, _FIRST_WIDTH) + 1)
+        # One column past the limit: an env that passed it (a server that does not end
+        # episodes there) stays at limit + 1 actions, which resume_entries refuses.
+        self._actions = self._allocate(min(self.limit, _FIRST_WIDTH) + 2)
         self._bound = 0  # >= counts.max(): checked against the width only when it may pass
 
     def _allocate(self, width):
@@ -63,12 +65,10 @@ class Journal:
     def _make_room(self):
         self._bound = int(self.counts.max(initial=0))
         width = self._actions.shape[1]
-        if self._bound >= width - 1 and width <= self.limit:
-            grown = self._allocate(min(2 * width, self.limit + 1))
+        if self._bound >= width - 1 and width < self.limit + 2:
+            grown = self._allocate(min(2 * width, self.limit + 2))
             grown[:, :width] = self._actions
             self._actions = grown
-        # Past the limit (a server that does not end episodes there) the last column is
-        # overwritten and the server's bit-equality check refuses the rebuild.
         np.minimum(self.counts, self._actions.shape[1] - 1, out=self.counts)
 
     def record_step(self, offset, actions, reply):
