@@ -4,20 +4,24 @@
 #   build       Release, every suite: unit, slow (statistics), integration (real lander-server
 #               processes on loopback) and docker (images built from this tree, the compose
 #               stack with Prometheus). Extra arguments go to this ctest, e.g. `-L unit`.
+#   headline    scripts/headline.sh --short on the Release build: the README's headline
+#               figures re-measured here (a few minutes), printed, not asserted; it fails only
+#               if a benchmark gave no figure or crashed.
 #   build-asan  clang, AddressSanitizer + UndefinedBehaviorSanitizer (+ LeakSanitizer): the unit
 #               and integration suites, and the fuzz smoke when the tree has fuzz targets.
 #   build-tsan  clang, ThreadSanitizer: the threaded in-process suites (worker pool, vector
 #               envs, registry, trainer recovery).
 # Any sanitizer report, from a test binary or from a server/client/trainer process a test
 # started, fails the run: every report is fatal and is also written to a log folder that is
-# checked after each suite. LANDER_TEST_STAGES selects stages (default "release asan tsan").
+# checked after each suite. LANDER_TEST_STAGES selects stages (default "release headline asan
+# tsan").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
 
 bash scripts/install-deps.sh
 
-STAGES=${LANDER_TEST_STAGES:-release asan tsan}
+STAGES=${LANDER_TEST_STAGES:-release headline asan tsan}
 BUILD_DIR=${BUILD_DIR:-build}
 JOBS=$(nproc)
 # ccache only when this machine has it (a clean CI machine may not; it must not be required).
@@ -35,6 +39,12 @@ release_stage() {
     "${LAUNCHER[@]}"
   cmake --build "$BUILD_DIR" -j"$JOBS"
   ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 "$@"
+}
+
+# The headline figures of the README on this machine, from the Release build (which must
+# have run first, in this invocation or an earlier one).
+headline_stage() {
+  bash scripts/headline.sh --short --build "$BUILD_DIR"
 }
 
 # configure_sanitized DIR OPTION...: a clang build with -O1 and line tables only (enough for
@@ -121,9 +131,10 @@ for stage in $STAGES; do
   start=$SECONDS
   case $stage in
     release) release_stage "$@" ;;
+    headline) headline_stage ;;
     asan) asan_stage ;;
     tsan) tsan_stage ;;
-    *) echo "test.sh: unknown stage '$stage' (release, asan, tsan)" >&2; exit 2 ;;
+    *) echo "test.sh: unknown stage '$stage' (release, headline, asan, tsan)" >&2; exit 2 ;;
   esac
   stage_times+=("$stage $((SECONDS - start)) s")
 done

@@ -6,18 +6,22 @@
 # workers, loopback) at 1,000 sessions x 1 env, the same with GetSpec for Step (the RPC floor:
 # no physics) and at 100 sessions x 100 envs (10,000 live envs), and the targets: 0 errors,
 # server throughput at 1,000 sessions >= 0.8 x in-process, 10,000 live envs <= 1.2 GiB RSS.
-# Exits 1 if a target is missed.
-#   client/bench/load.sh [--build-dir build] [--seconds 20]   (build dir relative to the repo)
+# Exits 1 if a target is missed. --json FILE also writes the figures there (written whether
+# or not the targets are met; scripts/headline.sh reads it).
+#   client/bench/load.sh [--build-dir build] [--seconds 20] [--json FILE]
+#   (build dir relative to the repo)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 build_dir=build
 seconds=20
+json=
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build-dir) build_dir=$2; shift 2 ;;
     --seconds) seconds=$2; shift 2 ;;
-    -h|--help) sed -n '3,10p' "$0"; exit 0 ;;
+    --json) json=$2; shift 2 ;;
+    -h|--help) sed -n '3,12p' "$0"; exit 0 ;;
     *) echo "load.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -71,11 +75,16 @@ run_load() {
   echo
   echo "== $name: lander-client load --sessions $sessions --envs $envs --seconds $seconds $*"
   start_server
-  if ! "$client_bin" --server "$grpc_address" load --sessions "$sessions" --envs "$envs" \
-      --seconds "$seconds" --connections 4 --metrics "$metrics_address" "$@" \
-      | tee "$work/$name.txt"; then
-    failed=1
+  local rc=0
+  "$client_bin" --server "$grpc_address" load --sessions "$sessions" --envs "$envs" \
+    --seconds "$seconds" --connections 4 --metrics "$metrics_address" "$@" \
+    | tee "$work/$name.txt" || rc=$?
+  # A failed request or stream is a figure (exit 1); a client killed by a signal is a crash.
+  if ((rc >= 128)); then
+    echo "load.sh: lander-client died (exit $rc)" >&2
+    exit "$rc"
   fi
+  ((rc == 0)) || failed=1
   stop_server
 }
 run_load s1000 1000 1
@@ -88,6 +97,20 @@ rate_1000=$(sed -n 's/^env steps\/s: \([0-9]\+\).*/\1/p' "$work/s1000.txt")
 floor_1000=$(sed -n 's/^env steps\/s: \([0-9]\+\).*/\1/p' "$work/floor1000.txt")
 peak_mib=$(sed -n 's/^server peak RSS \([0-9.]\+\) MiB.*/\1/p' "$work/s100x100.txt")
 peak_envs=$(sed -n 's/^server during (peak envs.*envs *\([0-9]\+\) .*/\1/p' "$work/s100x100.txt")
+rate_100x100=$(sed -n 's/^env steps\/s: \([0-9]\+\).*/\1/p' "$work/s100x100.txt")
+p99_1000=$(sed -n 's/^step requests: .* p99 \([0-9]\+\) us.*/\1/p' "$work/s1000.txt")
+if [[ -n $json ]]; then
+  # Empty figures become null, so a reader can tell "not measured" from zero.
+  num() { [[ -n $1 ]] && echo "$1" || echo null; }
+  printf '{"seconds": %s, "in_process_2_threads_steps_per_s": %s, "errors": %s,\n' \
+    "$seconds" "$(num "$in_process")" "$failed" >"$json"
+  printf ' "s1000_env_steps_per_s": %s, "s1000_step_p99_us": %s,\n' \
+    "$(num "$rate_1000")" "$(num "$p99_1000")" >>"$json"
+  printf ' "floor1000_round_trips_per_s": %s, "s100x100_env_steps_per_s": %s,\n' \
+    "$(num "$floor_1000")" "$(num "$rate_100x100")" >>"$json"
+  printf ' "s100x100_peak_rss_mib": %s, "s100x100_peak_envs": %s}\n' \
+    "$(num "$peak_mib")" "$(num "$peak_envs")" >>"$json"
+fi
 echo
 echo "== targets"
 awk -v r="$rate_1000" -v i="$in_process" -v m="$peak_mib" -v e="$peak_envs" -v f="$failed" \

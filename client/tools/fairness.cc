@@ -217,12 +217,15 @@ void Print(const FairnessOptions& options, const Figures& f, std::ostream& out) 
   line("victim step, beside the neighbour", f.step_beside);
   line("session GetSpec (RPC floor), alone", f.floor_alone);
   line("session GetSpec, beside the neighbour", f.floor_beside);
-  char text[320];
+  char text[640];
   std::snprintf(text, sizeof(text),
                 "\n    victim beside / alone: p50 x%.2f, p99 x%.2f (target: p99 <= x3)%s\n"
+                "    victim step p99 / RPC floor p99, both beside the neighbour: x%.2f "
+                "(alone: x%.2f)\n"
                 "    neighbour while beside: %.0f env steps/s (%d sessions x %d envs)\n",
                 f.step_beside.p50 / f.step_alone.p50, f.step_beside.p99 / f.step_alone.p99,
                 f.step_beside.p99 <= 3.0 * f.step_alone.p99 ? "  met" : "  MISSED",
+                f.step_beside.p99 / f.floor_beside.p99, f.step_alone.p99 / f.floor_alone.p99,
                 f.neighbour_env_steps_per_s, options.neighbour_sessions, options.neighbour_envs);
   out << text;
 }
@@ -245,6 +248,8 @@ Status WriteJson(const FairnessOptions& options, const Figures& f) {
                          {"floor_alone", latency(f.floor_alone)},
                          {"floor_beside", latency(f.floor_beside)},
                          {"p99_ratio", f.step_beside.p99 / f.step_alone.p99},
+                         {"p99_over_floor_beside", f.step_beside.p99 / f.floor_beside.p99},
+                         {"p99_over_floor_alone", f.step_alone.p99 / f.floor_alone.p99},
                          {"neighbour_env_steps_per_s", f.neighbour_env_steps_per_s}};
   std::ofstream file(options.json_path);
   file << json.dump(2) << "\n";

@@ -167,6 +167,13 @@ TEST_F(CliTest, FairnessPrintsVictimAloneAndBesideTheNeighbourAndWritesJson) {
   }
   EXPECT_GT(json["neighbour_env_steps_per_s"].get<double>(), 0.0);
   EXPECT_EQ(json["neighbour_envs"].get<int>(), 64);
+  // The figure that transfers between machines: the victim against the floor beside it.
+  EXPECT_DOUBLE_EQ(json["p99_over_floor_beside"].get<double>(),
+                   json["victim_step_beside"]["p99_us"].get<double>() /
+                       json["floor_beside"]["p99_us"].get<double>());
+  EXPECT_NE(run.out.find("victim step p99 / RPC floor p99, both beside the neighbour"),
+            std::string::npos)
+      << run.out;
 }
 
 TEST_F(CliTest, FairnessSaysWhichFlagsTheNeighboursEnvsNeed) {

@@ -160,8 +160,18 @@ int Heuristic(const std::string& seeds, bool continuous, bool wind, double gravi
   return 0;
 }
 
-int Bench(double seconds, int threads) {
+int Bench(double seconds, int threads, bool as_json) {
   const SimBenchResult r = RunSimBench(seconds, threads);
+  if (as_json) {
+    std::printf("%s\n", nlohmann::json({{"world_steps_per_s", r.world_steps_per_second},
+                                        {"env_steps_per_s", r.env_steps_per_second},
+                                        {"threads", r.threads},
+                                        {"threaded_steps_per_s", r.threaded_steps_per_second},
+                                        {"cores", std::thread::hardware_concurrency()}})
+                            .dump()
+                            .c_str());
+    return 0;
+  }
   std::printf("(a) bare Box2D world step (180/60 iterations): %10.0f steps/s  (%.2f us/step)\n",
               r.world_steps_per_second, 1e6 / r.world_steps_per_second);
   std::printf("(b) full env step, random actions + resets:   %10.0f steps/s  (%.2f us/step)\n",
@@ -215,9 +225,10 @@ int main(int argc, char** argv) {
   bench->add_option("--threads", threads, "Threads for (c)")
       ->check(lander::cli::Between(1, 1024))
       ->capture_default_str();
+  bench->add_flag("--json", json, "Print JSON instead of text");
 
   CLI11_PARSE(app, argc, argv);
   if (*replay) return lander::Replay(reference, json);
   if (*heuristic) return lander::Heuristic(seeds, continuous, wind, gravity, threads, json);
-  return lander::Bench(seconds, threads);
+  return lander::Bench(seconds, threads, json);
 }
