@@ -123,6 +123,12 @@ class HeadlineTableTest(unittest.TestCase):
                 f.write(f"{name}\t{rc}\t3\tcommand of {name}\n")
         return _run([sys.executable, TABLE, self.work] + list(extra))
 
+    def _row(self, what):
+        """The text table's line for the row whose label holds `what` (the run must pass)."""
+        r = self._table()
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        return next(x for x in r.stdout.splitlines() if what in x)
+
     def test_markdown_has_a_row_with_a_figure_for_every_benchmark_that_ran(self):
         md = os.path.join(self.work, "table.md")
         r = self._table("--markdown", md)
@@ -185,9 +191,7 @@ class HeadlineTableTest(unittest.TestCase):
         for seed in (1, 2):
             _seed(self.work, "train_continuous", seed, solved=(seed == 1), sampled=True)
         self.steps.append(("train_continuous", 0))
-        r = self._table()
-        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-        line = next(x for x in r.stdout.splitlines() if "continuous lander" in x)
+        line = self._row("continuous lander")
         self.assertIn("seeds 1, 2: 1/2 solved", line)
         self.assertIn("sampled eval (100 ep.) median 250.0, 90% ≥ 200", line)
         self.assertIn("deterministic eval (100 ep.) median 261.5", line)
@@ -201,9 +205,7 @@ class HeadlineTableTest(unittest.TestCase):
             d = os.path.join(self.work, "train_fast", "discrete", f"seed-{seed}")
             _seed(os.path.join(self.work, "train_fast"), "discrete", seed, sampled=True)
             os.rename(os.path.join(d, "eval.log"), os.path.join(d, "eval-deterministic.log"))
-        r = self._table()
-        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-        line = next(x for x in r.stdout.splitlines() if "`fast` preset" in x)
+        line = self._row("`fast` preset")
         self.assertIn("seeds 102, 110: 2/2 solved", line)
         self.assertIn("sampled eval (100 ep.) median 250.0", line)
         self.assertIn("deterministic eval (100 ep.) median 366.0", line)
