@@ -52,7 +52,8 @@ python=/usr/bin/python3
 [[ -x $python ]] || python=python3
 for bin in server/lander-server client/lander-client trainer/lander-train server/sim/lander-sim \
     trainer/bench/learner_bench; do
-  [[ -x $build/$bin ]] || { echo "headline.sh: $build/$bin not built (cmake --build $build)" >&2; exit 2; }
+  [[ -x $build/$bin ]] ||
+    { echo "headline.sh: $build/$bin not built (cmake --build $build)" >&2; exit 2; }
 done
 [[ -d $build/python/lib/lander_client ]] ||
   { echo "headline.sh: $build/python/lib has no lander_client (cmake --build $build)" >&2; exit 2; }
@@ -63,7 +64,7 @@ fi
 if [[ -z $work ]]; then
   work=$(mktemp -d /tmp/lander-headline-XXXXXX)
   # Kept when a figure is missing: the table names the logs in it.
-  trap 'rc=$?; if ((rc == 0)); then rm -rf "$work"; else echo "headline.sh: raw outputs kept in $work" >&2; fi' EXIT
+  trap 'rc=$?; ((rc == 0)) && rm -rf "$work" || echo "headline.sh: raw outputs kept in $work" >&2' EXIT
 fi
 mkdir -p "$work"
 : >"$work/steps.tsv"
@@ -81,7 +82,8 @@ else
 fi
 
 loadavg() { cut -d' ' -f1-3 /proc/loadavg; }
-dirty=$(git -C "$root" status --porcelain --untracked-files=no 2>/dev/null | grep -q . && echo +dirty || true)
+dirty=$(git -C "$root" status --porcelain --untracked-files=no 2>/dev/null | grep -q . &&
+  echo +dirty || true)
 {
   echo "cpu=$(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)"
   echo "cores=$(nproc)"
@@ -122,7 +124,8 @@ step python env PYTHONPATH="$build/python/lib" LANDER_SERVER_BINARY="$build/serv
 # solve.sh as of issue 20 runs both variants unless told --variants; the earlier one has no
 # such flag and runs the discrete lander by default.
 discrete=()
-grep -q -- '--variants)' "$root/trainer/bench/solve.sh" 2>/dev/null && discrete=(--variants discrete)
+grep -q -- '--variants)' "$root/trainer/bench/solve.sh" 2>/dev/null &&
+  discrete=(--variants discrete)
 step train_fast trainer/bench/solve.sh --build "$build" "${discrete[@]}" --seeds "$seeds" \
   --eval-episodes "$eval_episodes" --out "$work/train_fast"
 if ((continuous)); then

@@ -187,7 +187,8 @@ def _training(work, folder):
     runs = _solve(work, folder)
     n = len(runs)
     names = ", ".join(r["seed"] for r in runs)
-    text = (f"seed{'s' if n > 1 else ''} {names}: {sum(r['solved'] for r in runs)}/{n} solved; median "
+    solved = sum(r["solved"] for r in runs)
+    text = (f"seed{'s' if n > 1 else ''} {names}: {solved}/{n} solved; median "
             f"{_k(statistics.median(r['steps'] for r in runs))} env steps, "
             f"{statistics.median(r['wall'] for r in runs):.1f} s to solve "
             f"(whole run {statistics.median(r['total_wall'] for r in runs):.1f} s)")
@@ -323,9 +324,10 @@ def build_rows(work, steps):
 
 def caption(meta, steps):
     total = sum(s["seconds"] for s in steps.values())
-    return (f"Measured by `scripts/headline.sh{' --short' if meta.get('mode') == 'short' else ''}`"
-            f" on {meta.get('cpu', '?')}, {meta.get('cores', '?')} cores, at commit "
-            f"{meta.get('commit', '?')} on {meta.get('date', '?')}, load average "
+    short = " --short" if meta.get("mode") == "short" else ""
+    return (f"Measured by `scripts/headline.sh{short}` on {meta.get('cpu', '?')}, "
+            f"{meta.get('cores', '?')} cores, at commit {meta.get('commit', '?')} on "
+            f"{meta.get('date', '?')}, load average (1, 5, 15 min) "
             f"{meta.get('load_before', '?')} before and {meta.get('load_after', '?')} after "
             f"({total} s in all)")
 

@@ -27,7 +27,8 @@ def _write(path, text):
 
 def _eval_line(episodes, mode, mean, good):
     return (f"Test Episode {episodes}, Total Reward: 250.00\nMean reward over {episodes} {mode} "
-            f"episodes: {mean:.2f} +- 20.00 (min 100.00, max 300.00, {good} of {episodes} >= 200)\n")
+            f"episodes: {mean:.2f} +- 20.00 (min 100.00, max 300.00, {good} of {episodes} "
+            f">= 200)\n")
 
 
 def _seed(work, folder, seed, solved=True, sampled=False):
@@ -142,7 +143,7 @@ class HeadlineTableTest(unittest.TestCase):
         self.assertNotIn("continuous lander", text)
         self.assertNotIn("Fuzzing", text)
         self.assertIn("AMD EPYC 7B13, 2 cores, at commit abc1234+dirty", text)
-        self.assertIn("load average 1.00 2.00 3.00 before", text)
+        self.assertIn("load average (1, 5, 15 min) 1.00 2.00 3.00 before", text)
         self.assertIn("`scripts/headline.sh --short`", text)
         self.assertIn("80/80 episodes identical", text)
         self.assertIn("236.66 vs 234.70 (discrete)", text)
