@@ -74,7 +74,9 @@ TEST_F(FidelityTest, RandomPolicyEpisodesMostlyEndWhenGymnasiumsDo) {
     }
   }
   EXPECT_EQ(total, 20);
-  EXPECT_GE(agree, 16) << "measured: 16 of 20 end at the same step with the same kind";
+  // 15 since contacts get 540 velocity iterations (docs/simulator.md, "Coming to rest"): two
+  // open-loop crashes now come one step apart, one more agrees (all 80: 28 agree, was 25).
+  EXPECT_GE(agree, 15) << "measured: 15 of 20 end at the same step with the same kind";
 }
 
 }  // namespace
