@@ -2,8 +2,10 @@
 # The README's main job. On a fresh Debian bookworm machine (as root, or with sudo) it installs
 # what the build needs, builds, starts lander-server on loopback, trains the lander against it
 # with the `fast` PPO preset until it is solved (mean of the last 100 returns >= 200) and
-# through the selection phase after it, then evaluates the kept policy (best.bin) for 10 test
-# episodes and records a few landings. The run's folder (runs/<time>/) keeps best.bin,
+# through the selection phase after it, then plays the article's test of the kept policy
+# (best.bin: 10 sampled test episodes, three of them recorded as landing.gif), summarises 100
+# more episodes in each mode (sampled and deterministic), and ends with a line that says
+# whether the policy reaches the quality bar (scripts/policy-test.sh). The run's folder (runs/<time>/) keeps best.bin,
 # checkpoint.bin, episodes.csv, updates.csv, validations.csv, training.png, landing.gif and the
 # server's log. Extra arguments go to `lander-train train` (e.g. --preset article,
 # --continuous, --seed 3); LANDER_PORT / LANDER_METRICS_PORT / LANDER_TRAIN_METRICS_PORT move
@@ -42,11 +44,12 @@ echo "run.sh: lander-server is serving on $server_addr (log: $run_dir/server.log
   --metrics "127.0.0.1:${LANDER_TRAIN_METRICS_PORT:-9465}" "$@"
 
 # best.bin is the policy the selection phase kept; a run that never solved has only its last
-# state.
+# state. The article's test of it, the 100-episode summaries in both modes and the verdict
+# (the last line) come from scripts/policy-test.sh.
 policy="$run_dir/best.bin"
-[[ -f "$policy" ]] || policy="$run_dir/checkpoint.bin"
-"$BUILD_DIR/trainer/lander-train" eval --server "$server_addr" \
-  --checkpoint "$policy" --episodes 10 --record "$run_dir/landing.gif"
-
-echo "run.sh: done; results in $run_dir (best.bin, checkpoint.bin, episodes.csv, updates.csv," \
+solved=()
+[[ -f "$policy" ]] || { policy="$run_dir/checkpoint.bin"; solved=(--not-solved); }
+echo "run.sh: results in $run_dir (best.bin, checkpoint.bin, episodes.csv, updates.csv," \
   "validations.csv, training.png, landing.gif)"
+bash scripts/policy-test.sh --build "$BUILD_DIR" --server "$server_addr" --checkpoint "$policy" \
+  --record "$run_dir/landing.gif" "${solved[@]}"

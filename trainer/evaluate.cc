@@ -27,6 +27,19 @@ ReturnStats SummarizeReturns(const std::vector<double>& returns) {
   return s;
 }
 
+std::string EvalSummaryLine(const std::vector<double>& returns, bool deterministic) {
+  const ReturnStats s = SummarizeReturns(returns);
+  const auto landed =
+      std::count_if(returns.begin(), returns.end(), [](double x) { return x >= kRewardThreshold; });
+  char buf[200];
+  std::snprintf(buf, sizeof(buf),
+                "Mean reward over %zu %s episodes: %.2f +- %.2f (min %.2f, max %.2f, %td of %zu >= "
+                "%.0f)",
+                returns.size(), deterministic ? "deterministic" : "stochastic", s.mean, s.stddev,
+                s.min, s.max, landed, returns.size(), kRewardThreshold);
+  return buf;
+}
+
 Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result) {
   *result = EvalResult();
   std::ostream& out = options.out != nullptr ? *options.out : std::cout;
@@ -88,6 +101,7 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
       if (step.terminated[0] || step.truncated[0]) break;
     }
     result->returns.push_back(total);
+    if (options.summary_only) continue;
     char buf[96];
     std::snprintf(buf, sizeof(buf), "Test Episode %d, Total Reward: %.2f", episode, total);
     out << buf << std::endl;
@@ -97,22 +111,13 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
     out << "Recorded " << recorder->episodes_recorded() << " episode(s), " << recorder->frames()
         << " frames, to " << options.record << std::endl;
   }
-  const auto& r = result->returns;
-  static_cast<ReturnStats&>(*result) = SummarizeReturns(r);
-  const int solved = static_cast<int>(
-      std::count_if(r.begin(), r.end(), [](double x) { return x >= kRewardThreshold; }));
-  char buf[200];
-  std::snprintf(buf, sizeof(buf),
-                "Mean reward over %d %s episodes: %.2f +- %.2f (min %.2f, max %.2f, %d of %d >= "
-                "%.0f)",
-                options.episodes, options.deterministic ? "deterministic" : "stochastic",
-                result->mean, result->stddev, result->min, result->max, solved, options.episodes,
-                kRewardThreshold);
-  out << buf << std::endl;
+  static_cast<ReturnStats&>(*result) = SummarizeReturns(result->returns);
+  out << EvalSummaryLine(result->returns, options.deterministic) << std::endl;
   return Status::Ok();
 }
 
-Status Validate(ActorCritic& agent, uint64_t seed, VectorEnv* env, ValidationResult* result) {
+Status Validate(ActorCritic& agent, uint64_t seed, bool deterministic, VectorEnv* env,
+                ValidationResult* result) {
   *result = ValidationResult();
   const int n = env->num_envs();
   VectorStep step;
@@ -122,13 +127,13 @@ Status Validate(ActorCritic& agent, uint64_t seed, VectorEnv* env, ValidationRes
   std::vector<double> returns(n, 0.0);
   std::vector<bool> done(n, false);
   int remaining = n;
-  nn::Rng rng(seed);  // unused by deterministic actions, but Act takes one
+  nn::Rng rng(seed);  // the same sampling noise for every validation; unused if deterministic
   ActionBatch act;
   Matrix<float> obs;
   while (remaining > 0) {
     agent.PrepareObservations(
         Eigen::Map<const Matrix<float>>(step.observations.data(), kObservationSize, n), &obs);
-    agent.Act(obs, nn::Mode::kEval, /*deterministic=*/true, /*with_value=*/false, &rng, &act);
+    agent.Act(obs, nn::Mode::kEval, deterministic, /*with_value=*/false, &rng, &act);
     LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.env_actions, &step)
                                               : env->StepDiscrete(act.discrete, &step));
     result->env_steps += n;
@@ -142,6 +147,8 @@ Status Validate(ActorCritic& agent, uint64_t seed, VectorEnv* env, ValidationRes
     }
   }
   static_cast<ReturnStats&>(*result) = SummarizeReturns(returns);
+  result->landed = static_cast<int>(std::count_if(returns.begin(), returns.end(),
+                                                  [](double x) { return x >= kRewardThreshold; }));
   return Status::Ok();
 }
 

@@ -4,7 +4,8 @@
 // actor in eval mode (dropout off) on one env for a number of episodes, printing "Test Episode
 // i, Total Reward: x" for each, then a summary; actions are sampled from the policy as the
 // article does, or its mode with `deterministic`. Validate is what training uses to pick the
-// policy it keeps: one deterministic episode on each env of a vector, always on the same seeds.
+// policy it keeps: one episode on each env of a vector (deterministic or sampled), always on
+// the same seeds and, when sampled, with the same sampling stream.
 //
 // Thread-safety: both run on the calling thread.
 
@@ -32,6 +33,8 @@ struct EvalOptions {
   // Non-empty: an animated GIF of the first episodes goes there (render::ReplayRecorder: an
   // in-process replay of the env's seed and actions, checked against every observation).
   std::string record;
+  // Print only the summary line, not one "Test Episode" line per episode.
+  bool summary_only = false;
   std::ostream* out = nullptr;  // null = std::cout
 };
 
@@ -52,15 +55,24 @@ struct EvalResult : ReturnStats {
 // Errors of ReadCheckpoint and of the env (not retried).
 Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result);
 
+// The summary line of `eval`, e.g. "Mean reward over 100 stochastic episodes: 262.10 +- 20.31
+// (min 150.20, max 300.12, 97 of 100 >= 200)": the mode, the stats, and how many episodes
+// reached the solve threshold. REQUIRES: !returns.empty().
+std::string EvalSummaryLine(const std::vector<double>& returns, bool deterministic);
+
 struct ValidationResult : ReturnStats {
   int64_t env_steps = 0;  // all envs, including those stepped after their episode had ended
+  int landed = 0;         // episodes with a return >= kRewardThreshold
 };
 
-// Resets `env` (env i with seed + i) and runs `agent`'s deterministic policy until every env
-// has finished one episode; the result is over those num_envs() episodes. Reusing the seeds
-// makes successive policies meet the same landers, so their scores differ by the policy
-// rather than by the draw. `env` must be in SAME_STEP autoreset mode. Errors are the env's.
-Status Validate(ActorCritic& agent, uint64_t seed, VectorEnv* env, ValidationResult* result);
+// Resets `env` (env i with seed + i) and runs `agent`'s policy, its most likely action if
+// `deterministic`, else a sample from a generator seeded with `seed`, until every env has
+// finished one episode; the result is over those num_envs() episodes. Reusing the seeds makes
+// successive policies meet the same landers (and the same sampling noise), so their scores
+// differ by the policy rather than by the draw. `env` must be in SAME_STEP autoreset mode.
+// Errors are the env's. Touches no state of the agent but its networks' activations.
+Status Validate(ActorCritic& agent, uint64_t seed, bool deterministic, VectorEnv* env,
+                ValidationResult* result);
 
 }  // namespace lander::trainer
 

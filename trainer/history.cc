@@ -61,7 +61,8 @@ nlohmann::json History::ToJson() const {
   }
   nlohmann::json v = nlohmann::json::array();
   for (const ValidationRow& r : validations_) {
-    v.push_back({r.env_steps, r.updates, r.mean, r.stddev, r.min});
+    v.push_back({r.env_steps, r.updates, r.mean, r.stddev, r.min, r.sampled_episodes,
+                 r.sampled_mean, r.sampled_min, r.sampled_landed});
   }
   return {{"episodes", e}, {"updates", u}, {"validations", v}};
 }
@@ -69,7 +70,7 @@ nlohmann::json History::ToJson() const {
 const ValidationRow* History::BestValidation() const {
   const auto best = std::max_element(
       validations_.begin(), validations_.end(),
-      [](const ValidationRow& a, const ValidationRow& b) { return a.mean < b.mean; });
+      [](const ValidationRow& a, const ValidationRow& b) { return a.score() < b.score(); });
   return best == validations_.end() ? nullptr : &*best;
 }
 
@@ -101,13 +102,21 @@ Status History::FromJson(const nlohmann::json& j) {
                             .episodes = u.at(1).get<int64_t>(),
                             .stats = s});
     }
-    // Checkpoints written before validations existed have none.
+    // Checkpoints written before validations existed have none; before sampled validation,
+    // rows of 5 values.
     for (const auto& v : j.value("validations", nlohmann::json::array())) {
-      h.validations_.push_back({.env_steps = v.at(0).get<int64_t>(),
-                                .updates = v.at(1).get<int64_t>(),
-                                .mean = v.at(2).get<double>(),
-                                .stddev = v.at(3).get<double>(),
-                                .min = v.at(4).get<double>()});
+      ValidationRow row{.env_steps = v.at(0).get<int64_t>(),
+                        .updates = v.at(1).get<int64_t>(),
+                        .mean = v.at(2).get<double>(),
+                        .stddev = v.at(3).get<double>(),
+                        .min = v.at(4).get<double>()};
+      if (v.size() >= 9) {
+        row.sampled_episodes = v.at(5).get<int>();
+        row.sampled_mean = v.at(6).get<double>();
+        row.sampled_min = v.at(7).get<double>();
+        row.sampled_landed = v.at(8).get<int>();
+      }
+      h.validations_.push_back(row);
     }
   } catch (const nlohmann::json::exception& e) {
     return Status::DataLoss(std::string("checkpoint history is malformed: ") + e.what());
@@ -131,10 +140,12 @@ Status History::WriteCsv(const std::string& dir) const {
   if (!validations_.empty()) {
     std::ofstream out(base / "validations.csv");
     if (!out) return Status::Internal("cannot write " + (base / "validations.csv").string());
-    out << "env_steps,updates,mean,stddev,min\n";
+    out << "env_steps,updates,mean,stddev,min,sampled_episodes,sampled_mean,sampled_min,"
+           "sampled_landed,score\n";
     for (const ValidationRow& r : validations_) {
       out << r.env_steps << ',' << r.updates << ',' << r.mean << ',' << r.stddev << ',' << r.min
-          << '\n';
+          << ',' << r.sampled_episodes << ',' << r.sampled_mean << ',' << r.sampled_min << ','
+          << r.sampled_landed << ',' << r.score() << '\n';
     }
     if (!out) return Status::Internal("cannot write " + (base / "validations.csv").string());
   }

@@ -39,13 +39,21 @@ struct UpdateRow {
   UpdateStats stats;
 };
 
-// One validation of the policy during the selection phase (see TrainOptions::select_steps).
+// One validation of the policy during the selection phase (see TrainOptions::select_steps):
+// its deterministic episodes and, if the run validates sampled episodes too, those.
 struct ValidationRow {
   int64_t env_steps = 0;  // training env steps when the policy was validated
   int64_t updates = 0;
-  double mean = 0;
+  double mean = 0;  // of the deterministic episodes
   double stddev = 0;
   double min = 0;
+  int sampled_episodes = 0;  // 0: deterministic only, and the sampled fields are 0
+  double sampled_mean = 0;
+  double sampled_min = 0;
+  int sampled_landed = 0;  // sampled episodes with a return >= 200
+  // What selection ranks by: the mean of the deterministic and the sampled mean (the
+  // deterministic mean alone without sampled episodes).
+  double score() const { return sampled_episodes > 0 ? (mean + sampled_mean) / 2 : mean; }
 };
 
 class History {
@@ -57,7 +65,7 @@ class History {
   const std::vector<EpisodeRow>& episodes() const { return episodes_; }
   const std::vector<UpdateRow>& updates() const { return updates_; }
   const std::vector<ValidationRow>& validations() const { return validations_; }
-  // The highest validation mean so far, or nullptr before the first validation.
+  // The highest validation score so far (the first of equals), or nullptr before the first.
   const ValidationRow* BestValidation() const;
   // Mean return of the last min(n, episodes) episodes; 0 with none.
   double MeanOfLast(int n) const;

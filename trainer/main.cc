@@ -287,6 +287,12 @@ int main(int argc, char** argv) {
                    "deterministic episodes (envs) per validation")
       ->check(lander::cli::Between(1, 1024))
       ->capture_default_str();
+  train
+      ->add_option("--validate-sampled", options.validate_sampled_episodes,
+                   "sampled episodes (envs) per validation, ranked with the deterministic ones "
+                   "(0 = deterministic only)")
+      ->check(lander::cli::Between(0, 1024))
+      ->capture_default_str();
   train->add_flag("--continuous", options.env.continuous,
                   "LunarLanderContinuous-v3 (2 throttles; fast preset)");
   train->add_option("--gravity", options.env.gravity, "in (-12, 0)")
@@ -357,6 +363,8 @@ int main(int argc, char** argv) {
   eval->add_option("--seed", eval_options.seed, "env and sampling seed")
       ->check(lander::cli::Unsigned())
       ->capture_default_str();
+  eval->add_flag("--summary-only", eval_options.summary_only,
+                 "print only the summary line, not one line per episode");
   eval->add_option("--record", eval_options.record,
                    "write an animated GIF of the first 3 episodes to this file (every second "
                    "frame, real time)")

@@ -50,6 +50,9 @@ Status CheckOptions(const TrainOptions& o) {
   if (o.validate_episodes < 1 || o.validate_episodes > 1024) {
     return Status::InvalidArgument("--validate-episodes must be in [1, 1024]");
   }
+  if (o.validate_sampled_episodes < 0 || o.validate_sampled_episodes > 1024) {
+    return Status::InvalidArgument("--validate-sampled must be in [0, 1024]");
+  }
   return Status::Ok();
 }
 
@@ -171,6 +174,7 @@ class TrainingRun {
   // very end. A failed validation costs the run its score, not its training.
   void MaybeValidate();
   Status ValidateAndKeepBest();
+  Status ValidateOn(int episodes, uint64_t seed, bool deterministic, ValidationResult* v);
 
   // Checkpoints: `path` empty writes nothing.
   Status SaveTo(const std::string& path);
@@ -450,25 +454,30 @@ void TrainingRun::MaybeValidate() {
   }
 }
 
-// Validates the current policy, and writes it to best.bin if it beats every earlier one.
-// The envs live for one validation only: between validations (seconds to minutes) the
-// trainer holds no more of a shared server's capacity than its training envs. Errors are
-// the envs'; a best.bin that cannot be written is warned about, as checkpoints are.
+// Validates the current policy (deterministic episodes, then sampled ones if asked), and
+// writes it to best.bin if its score beats every earlier one. Errors are the envs'; a
+// best.bin that cannot be written is warned about, as checkpoints are.
 Status TrainingRun::ValidateAndKeepBest() {
-  std::unique_ptr<VectorEnv> validation_env;
-  LANDER_RETURN_IF_ERROR(envs_->Make(o_.env, o_.validate_episodes, &validation_env));
+  ValidationRow row{.env_steps = env_steps_, .updates = updates_};
   ValidationResult v;
-  LANDER_RETURN_IF_ERROR(Validate(algorithm_->agent(), o_.validate_seed, validation_env.get(), &v));
-  validation_env.reset();
-  result_->validation_env_steps += v.env_steps;
+  LANDER_RETURN_IF_ERROR(ValidateOn(o_.validate_episodes, o_.validate_seed, true, &v));
+  row.mean = v.mean;
+  row.stddev = v.stddev;
+  row.min = v.min;
+  if (o_.validate_sampled_episodes > 0) {
+    LANDER_RETURN_IF_ERROR(ValidateOn(o_.validate_sampled_episodes,
+                                      o_.validate_seed + kSampledValidationSeedOffset, false, &v));
+    row.sampled_episodes = o_.validate_sampled_episodes;
+    row.sampled_mean = v.mean;
+    row.sampled_min = v.min;
+    row.sampled_landed = v.landed;
+  }
   const ValidationRow* before = history_.BestValidation();
-  const bool best = before == nullptr || v.mean > before->mean;
-  history_.AddValidation({.env_steps = env_steps_,
-                          .updates = updates_,
-                          .mean = v.mean,
-                          .stddev = v.stddev,
-                          .min = v.min});
-  if (metrics_ != nullptr) metrics_->OnValidation(v.mean, history_.BestValidation()->mean);
+  const bool best = before == nullptr || row.score() > before->score();
+  history_.AddValidation(row);
+  if (metrics_ != nullptr) {
+    metrics_->OnValidation(row.score(), history_.BestValidation()->score());
+  }
   bool written = false;
   if (best && !o_.output_dir.empty()) {
     const std::string path =
@@ -481,13 +490,32 @@ Status TrainingRun::ValidateAndKeepBest() {
       spdlog::warn("{} not written: {}", kBestCheckpointFileName, saved.ToString());
     }
   }
-  char buf[200];
-  std::snprintf(buf, sizeof(buf),
-                "Validation at %lld env steps: %.1f +- %.1f (min %.1f) over %d deterministic "
-                "episodes%s",
-                static_cast<long long>(env_steps_), v.mean, v.stddev, v.min, o_.validate_episodes,
-                best ? (written ? ", the best so far: best.bin" : ", the best so far") : "");
-  out_ << buf << std::endl;
+  char buf[320];
+  int used = std::snprintf(buf, sizeof(buf),
+                           "Validation at %lld env steps: %.1f +- %.1f (min %.1f) over %d "
+                           "deterministic episodes",
+                           static_cast<long long>(env_steps_), row.mean, row.stddev, row.min,
+                           o_.validate_episodes);
+  if (row.sampled_episodes > 0) {
+    used += std::snprintf(
+        buf + used, sizeof(buf) - used, ", %.1f (min %.1f, %d >= 200) over %d sampled; score %.1f",
+        row.sampled_mean, row.sampled_min, row.sampled_landed, row.sampled_episodes, row.score());
+  }
+  out_ << buf << (best ? (written ? ", the best so far: best.bin" : ", the best so far") : "")
+       << std::endl;
+  return Status::Ok();
+}
+
+// One validation of `episodes` envs seeded from `seed`. The envs live for one validation
+// only: between validations (seconds to minutes) the trainer holds no more of a shared
+// server's capacity than its training envs. Errors are the envs'.
+Status TrainingRun::ValidateOn(int episodes, uint64_t seed, bool deterministic,
+                               ValidationResult* v) {
+  std::unique_ptr<VectorEnv> validation_env;
+  LANDER_RETURN_IF_ERROR(envs_->Make(o_.env, episodes, &validation_env));
+  LANDER_RETURN_IF_ERROR(
+      Validate(algorithm_->agent(), seed, deterministic, validation_env.get(), v));
+  result_->validation_env_steps += v->env_steps;
   return Status::Ok();
 }
 

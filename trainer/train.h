@@ -50,6 +50,9 @@ inline constexpr int64_t kFastSelectSteps = 98304;
 // updates after the solve; chosen by measurement, see docs/trainer-continuous.md.
 inline constexpr int64_t kFastSelectStepsContinuous = 294912;
 
+// Sampled validation episodes play other landers than the deterministic ones.
+inline constexpr uint64_t kSampledValidationSeedOffset = 5000;
+
 struct TrainOptions {
   std::string preset = kPresetFast;
   PpoConfig fast;
@@ -69,7 +72,10 @@ struct TrainOptions {
   // Without stop_when_solved, validation runs from the solve to the end of the budget.
   int64_t select_steps = -1;
   int validate_every = 5;      // updates between validations
-  int validate_episodes = 32;  // envs (one episode each) per validation
+  int validate_episodes = 32;  // envs (one deterministic episode each) per validation
+  // Sampled episodes (envs seeded validate_seed + kSampledValidationSeedOffset + i) per
+  // validation, scored with the deterministic ones (ValidationRow::score); 0 = none.
+  int validate_sampled_episodes = 0;
   uint64_t validate_seed = 20000;
   // Checkpoint, CSVs and plot go here; empty writes nothing.
   std::string output_dir;

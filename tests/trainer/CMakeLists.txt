@@ -21,6 +21,7 @@ gtest_discover_tests(trainer_unit_test PROPERTIES LABELS unit)
 add_executable(trainer_e2e_test e2e_test.cc)
 target_link_libraries(trainer_e2e_test PRIVATE lander_trainer lander_test_support GTest::gtest_main)
 target_compile_definitions(trainer_e2e_test
-  PRIVATE LANDER_TRAIN_BINARY_PATH="$<TARGET_FILE:lander-train>")
+  PRIVATE LANDER_TRAIN_BINARY_PATH="$<TARGET_FILE:lander-train>"
+          LANDER_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LANDER_BUILD_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(trainer_e2e_test lander-train)
 gtest_discover_tests(trainer_e2e_test PROPERTIES LABELS integration)

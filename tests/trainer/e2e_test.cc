@@ -271,6 +271,58 @@ TEST_F(TrainerE2eTest, CliTrainsEvaluatesAndResumes) {
       << ReadFile(dir_ / "corrupt.out.err");
 }
 
+// The main job's ending (scripts/run.sh runs scripts/policy-test.sh), on a tiny checkpoint: the
+// article's 10 sampled test episodes, a summary per mode naming the mode and the episodes
+// >= 200, and a last line whose verdict follows from the sampled summary.
+TEST_F(TrainerE2eTest, MainJobEndsWithTheArticleTestAndASummaryPerMode) {
+  TrainOptions o = Tiny(4);
+  o.output_dir = (dir_ / "run").string();
+  std::unique_ptr<EnvFactory> local = MakeLocalEnvFactory(1);
+  TrainResult r;
+  ASSERT_TRUE(Train(o, local.get(), nullptr, nullptr, &r).ok());
+  {
+    Child child(
+        {"/bin/bash", LANDER_SOURCE_DIR "/scripts/policy-test.sh", "--build", LANDER_BUILD_DIR,
+         "--server", server_->grpc_address(), "--checkpoint", r.checkpoint_path, "--episodes", "4",
+         "--record", (dir_ / "landing.gif").string(), "--not-solved"},
+        dir_ / "test.out");
+    ASSERT_TRUE(child.started());
+    ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "test.out.err");
+  }
+  std::vector<std::string> lines;
+  {
+    std::istringstream in(ReadFile(dir_ / "test.out"));
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+  }
+  const std::string all = ReadFile(dir_ / "test.out");
+  for (int i = 1; i <= 10; ++i) {
+    EXPECT_NE(all.find("Test Episode " + std::to_string(i) + ", Total Reward: "), std::string::npos)
+        << all;
+  }
+  EXPECT_TRUE(fs::exists(dir_ / "landing.gif"));
+  ASSERT_GE(lines.size(), 3u) << all;
+  const std::string& deterministic = lines[lines.size() - 3];
+  const std::string& sampled = lines[lines.size() - 2];
+  EXPECT_EQ(deterministic.rfind("Mean reward over 4 deterministic episodes: ", 0), 0u) << all;
+  EXPECT_EQ(sampled.rfind("Mean reward over 4 stochastic episodes: ", 0), 0u) << all;
+  double mean = 0;
+  int landed = -1;
+  ASSERT_EQ(std::sscanf(sampled.c_str(), "Mean reward over 4 stochastic episodes: %lf", &mean), 1);
+  const size_t of = sampled.rfind(" of 4 >= 200)");
+  ASSERT_NE(of, std::string::npos) << sampled;
+  EXPECT_NE(deterministic.find(" of 4 >= 200)"), std::string::npos) << deterministic;
+  landed = std::stoi(sampled.substr(sampled.rfind(' ', of - 1) + 1));
+  const bool met = mean >= 240 && 100 * landed >= 95 * 4;
+  const std::string& verdict = lines.back();
+  if (met) {
+    EXPECT_EQ(verdict.rfind("Quality bar met: over 4 sampled episodes", 0), 0u) << verdict;
+  } else {
+    EXPECT_EQ(verdict.rfind("QUALITY BAR NOT MET: training did not meet the solve rule", 0), 0u)
+        << verdict;
+  }
+  EXPECT_NE(verdict.find(std::to_string(landed) + " of 4 >= 200"), std::string::npos) << verdict;
+}
+
 // The README's flow with every default: train against a fresh server until solved and through
 // the selection phase, then evaluate the kept policy. Seed 1 solves at 127,840 env steps; the
 // whole run takes about 15 s on 2 cores.

@@ -395,7 +395,9 @@ TEST_F(TrainTest, SelectionTrainsOnAfterTheSolveValidatingAndKeepsTheBest) {
   std::ifstream csv(dir_ / "run" / "validations.csv");
   std::string header, line;
   std::getline(csv, header);
-  EXPECT_EQ(header, "env_steps,updates,mean,stddev,min");
+  EXPECT_EQ(header,
+            "env_steps,updates,mean,stddev,min,sampled_episodes,sampled_mean,sampled_min,"
+            "sampled_landed,score");
   int rows = 0;
   while (std::getline(csv, line)) ++rows;
   EXPECT_EQ(rows, 3);
@@ -406,6 +408,40 @@ TEST_F(TrainTest, SelectionTrainsOnAfterTheSolveValidatingAndKeepsTheBest) {
   EXPECT_EQ(FindSample(body, "lander_trainer_validations_total"), 3);
   EXPECT_EQ(FindSample(body, "lander_trainer_validation_return"), 250);
   EXPECT_EQ(FindSample(body, "lander_trainer_validation_return_best"), 250);
+}
+
+// Sampled validation episodes: counted apart, scored with the deterministic ones, and the
+// selection ranks by that score. The reward pays the action taken (deterministic: the most
+// likely one), so the two modes score differently.
+TEST_F(TrainTest, SampledValidationIsScoredWithTheDeterministicOne) {
+  testing::ScriptedEnvFactory paying(
+      {.episode_length = 5, .reward = [](double a) { return 40.0 + a; }});
+  TrainOptions o = Tiny("run");
+  o.max_env_steps = 0;
+  o.select_steps = 700;
+  o.validate_every = 1;
+  o.validate_episodes = 3;
+  o.validate_sampled_episodes = 4;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &paying, nullptr, nullptr, &r).ok());
+  const auto& v = r.history.validations();
+  ASSERT_FALSE(v.empty());
+  const ValidationRow* best = &v[0];
+  for (const ValidationRow& row : v) {
+    EXPECT_EQ(row.sampled_episodes, 4);
+    EXPECT_DOUBLE_EQ(row.score(), (row.mean + row.sampled_mean) / 2);
+    EXPECT_EQ(row.sampled_landed, 4);  // every episode pays 5 x >= 40
+    if (row.score() > best->score()) best = &row;
+  }
+  EXPECT_EQ(r.history.BestValidation(), best);
+  EXPECT_EQ(r.validation_env_steps, static_cast<int64_t>(v.size()) * (3 + 4) * 5);
+  // The same run again validates identically: the sampling noise is the same every time.
+  TrainResult again;
+  ASSERT_TRUE(Train(o, &paying, nullptr, nullptr, &again).ok());
+  ASSERT_EQ(again.history.validations().size(), v.size());
+  for (size_t i = 0; i < v.size(); ++i) {
+    EXPECT_EQ(again.history.validations()[i].sampled_mean, v[i].sampled_mean);
+  }
 }
 
 // Makes envs from `inner` except vectors of `refused_size` envs, which fail with `code`.
@@ -459,6 +495,7 @@ TEST_F(TrainTest, ValidationDoesNotChangeTraining) {
   TrainOptions validated = plain;
   validated.select_steps = 1;  // validates after every update from the solve to the budget's end
   validated.validate_every = 1;
+  validated.validate_sampled_episodes = 3;  // sampling draws from a generator of its own
   TrainResult a, b;
   ASSERT_TRUE(Train(plain, &generous, nullptr, nullptr, &a).ok());
   ASSERT_TRUE(Train(validated, &generous, nullptr, nullptr, &b).ok());
@@ -584,7 +621,7 @@ TEST_F(TrainTest, ValidatePlaysOneDeterministicEpisodePerEnvOnFixedSeeds) {
   std::unique_ptr<VectorEnv> env;
   ASSERT_TRUE(local_->Make(EnvOptions{}, kEnvs, &env).ok());
   ValidationResult v, again;
-  ASSERT_TRUE(Validate(agent, kSeed, env.get(), &v).ok());
+  ASSERT_TRUE(Validate(agent, kSeed, /*deterministic=*/true, env.get(), &v).ok());
   const ReturnStats want = SummarizeReturns(expected);
   EXPECT_NEAR(v.mean, want.mean, 1e-9);
   EXPECT_NEAR(v.stddev, want.stddev, 1e-9);
@@ -592,9 +629,21 @@ TEST_F(TrainTest, ValidatePlaysOneDeterministicEpisodePerEnvOnFixedSeeds) {
   EXPECT_EQ(v.max, want.max);
   EXPECT_GE(v.env_steps, kEnvs * 2);
   EXPECT_EQ(v.env_steps % kEnvs, 0);
-  ASSERT_TRUE(Validate(agent, kSeed, env.get(), &again).ok());  // same seeds, same landers
+  ASSERT_TRUE(Validate(agent, kSeed, /*deterministic=*/true, env.get(), &again)
+                  .ok());  // same seeds, same landers
   EXPECT_EQ(again.mean, v.mean);
   EXPECT_EQ(again.env_steps, v.env_steps);
+}
+
+// The line run.sh ends with: the mode it tested in, and how many episodes reached 200.
+TEST(EvalSummaryLineTest, NamesTheModeAndCountsEpisodesAtTheThreshold) {
+  const std::vector<double> returns = {250.0, 100.0, 199.99, 200.0};
+  EXPECT_EQ(EvalSummaryLine(returns, /*deterministic=*/false),
+            "Mean reward over 4 stochastic episodes: 187.50 +- 54.49 (min 100.00, max 250.00, "
+            "2 of 4 >= 200)");
+  EXPECT_EQ(EvalSummaryLine({-50.0}, /*deterministic=*/true),
+            "Mean reward over 1 deterministic episodes: -50.00 +- 0.00 (min -50.00, max -50.00, "
+            "0 of 1 >= 200)");
 }
 
 TEST_F(TrainTest, EvalPrintsEveryTestEpisodeAndASummary) {
@@ -619,6 +668,14 @@ TEST_F(TrainTest, EvalPrintsEveryTestEpisodeAndASummary) {
     }
     EXPECT_NE(out.str().find(deterministic ? "deterministic episodes" : "stochastic episodes"),
               std::string::npos);
+    // --summary-only: the summary line alone, naming the mode and the episodes >= 200.
+    std::ostringstream summary;
+    EvalOptions quiet = e;
+    quiet.summary_only = true;
+    quiet.out = &summary;
+    EvalResult same;
+    ASSERT_TRUE(Evaluate(quiet, local_.get(), &same).ok());
+    EXPECT_EQ(summary.str(), EvalSummaryLine(result.returns, deterministic) + "\n");
     // The same seed gives the same episodes.
     EvalResult again;
     std::ostringstream ignored;
