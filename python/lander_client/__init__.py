@@ -2,8 +2,12 @@
 """lander_client: Gymnasium's LunarLander-v3 served by lander-server, as a Gymnasium vector
 env (RemoteVectorEnv), a single env (RemoteEnv) and a Stable-Baselines3 VecEnv (SB3VecEnv).
 
-    import lander_client
-    envs = lander_client.make_vec("LunarLander-v3", num_envs=64, address="127.0.0.1:50051")
+    import gymnasium, lander_client    # importing lander_client registers its ids
+    env = gymnasium.make("lander_client/LunarLander-v3", address="127.0.0.1:50051")
+    envs = gymnasium.make_vec("lander_client/LunarLander-v3", num_envs=64,
+                              address="127.0.0.1:50051")
+
+Without Gymnasium, lander_client.make / make_vec take the same arguments.
 
 See docs/python.md for the API, the error mapping and the autoreset modes.
 """
@@ -14,20 +18,26 @@ from lander_client.errors import (AbortedError, DeadlineExceededError, FailedPre
                                   InvalidArgumentError, LanderError, NotFoundError,
                                   PermissionDeniedError, ResourceExhaustedError,
                                   UnauthenticatedError, UnavailableError)
+from lander_client import registration
 from lander_client.heuristic import heuristic_actions, heuristic_continuous_actions
 from lander_client.sb3 import SB3VecEnv, make_sb3_vec_env
 from lander_client.spaces import HAVE_GYMNASIUM, AutoresetMode
 from lander_client.vector_env import RemoteVectorEnv
 
+# The one version source: pyproject.toml reads it from here.
 __version__ = "0.1.0"
 
-ENV_IDS = {"LunarLander-v3": False, "LunarLanderContinuous-v3": True}
+ENV_IDS = registration.ENV_NAMES
 
 
 def _continuous(env_id, kwargs):
-    if env_id not in ENV_IDS:
-        raise ValueError(f"unknown env id {env_id!r}: lander-server hosts {', '.join(ENV_IDS)}")
-    return kwargs.pop("continuous", ENV_IDS[env_id])
+    name = env_id.split(":")[-1]
+    if name.startswith(registration.NAMESPACE + "/"):
+        name = name[len(registration.NAMESPACE) + 1:]
+    if name not in ENV_IDS:
+        raise ValueError(f"unknown env id {env_id!r}: lander-server hosts "
+                         f"{', '.join(ENV_IDS)} (also as {registration.env_id('<name>')})")
+    return kwargs.pop("continuous", ENV_IDS[name])
 
 
 def make_vec(env_id="LunarLander-v3", num_envs=1, vectorization_mode=None, vector_kwargs=None,
@@ -48,6 +58,8 @@ def make(env_id="LunarLander-v3", address=DEFAULT_ADDRESS, **kwargs):
     continuous = _continuous(env_id, kwargs)
     return RemoteEnv(address, continuous=continuous, **kwargs)
 
+
+registration.register_envs()
 
 __all__ = [
     "AbortedError", "AutoresetMode", "ConnectionOptions", "DEFAULT_ADDRESS",

@@ -12,7 +12,9 @@ FailedPreconditionError until reset() is called (Gymnasium would let the physics
 
 import numpy as np
 
+from lander_client import _seeding
 from lander_client import connection as conn
+from lander_client import registration
 from lander_client import spaces
 from lander_client._stream_owner import StreamOwner
 from lander_client.vector_env import RENDER_FPS, RemoteVectorEnv
@@ -21,7 +23,7 @@ if spaces.HAVE_GYMNASIUM:  # pragma: no cover
     import gymnasium
     _EnvBase = gymnasium.Env
 else:
-    _EnvBase = object
+    _EnvBase = _seeding.FallbackEnv
 
 
 class RemoteEnv(StreamOwner, _EnvBase):
@@ -42,7 +44,9 @@ class RemoteEnv(StreamOwner, _EnvBase):
         self.render_mode = self._vector.render_mode
         self.max_episode_steps = self._vector.max_episode_steps
         self.continuous = self._vector.continuous
-        self.spec = None
+        # gymnasium.make replaces this with the registered id's spec.
+        self.spec = registration.direct_spec(self.continuous, dict(kwargs, address=address),
+                                             self.max_episode_steps)
 
     @property
     def unwrapped(self):
@@ -53,8 +57,10 @@ class RemoteEnv(StreamOwner, _EnvBase):
         return self._vector.closed
 
     def reset(self, *, seed=None, options=None):
-        """(observation (8,) float32, info {}). seed: None or a non-negative int."""
+        """(observation (8,) float32, info {}). seed: None or a non-negative int; an int also
+        re-seeds np_random, as gymnasium.Env.reset does (after the server accepted it)."""
         obs, _ = self._vector.reset(seed=None if seed is None else [seed])
+        _seeding.reseed(self, seed)
         return obs[0], {}
 
     def step(self, action):

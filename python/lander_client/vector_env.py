@@ -21,6 +21,7 @@ process instead.
 import grpc
 import numpy as np
 
+from lander_client import _seeding
 from lander_client import _wire
 from lander_client import connection as conn
 from lander_client import errors
@@ -33,7 +34,7 @@ if spaces.HAVE_GYMNASIUM:  # pragma: no cover - not importable in the tests
     import gymnasium.vector
     _VectorEnvBase = gymnasium.vector.VectorEnv
 else:
-    _VectorEnvBase = object
+    _VectorEnvBase = _seeding.FallbackEnv
 
 _AUTORESET_PROTO = {
     "NextStep": pb.AUTORESET_MODE_NEXT_STEP,
@@ -231,6 +232,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
             self._finished[:] = False
         else:
             self._finished[mask] = False
+        _seeding.reseed(self, seed)  # np_random, as gymnasium.vector.VectorEnv.reset
         return obs, {}
 
     def _reset_phases(self, seed, mask):

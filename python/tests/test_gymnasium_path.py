@@ -1,6 +1,7 @@
 # Copyright 2026 The Lunar Lander Service Authors.
 """With gymnasium (and stable_baselines3) importable, the envs derive from their base classes
-and use their spaces. Neither is a Debian package, so this runs lander_client in a child
+and use their spaces, importing lander_client registers its ids once, and reset(seed) seeds
+np_random through gymnasium.utils.seeding. Neither is a Debian package, so this runs lander_client in a child
 process against stand-in modules that have just the names lander_client uses; it proves the
 plumbing of that path, not compatibility with a particular Gymnasium release."""
 
@@ -16,8 +17,34 @@ from lander_test_server import ServerProcess
 FAKE_GYMNASIUM = {
     "gymnasium/__init__.py": """
         from gymnasium import spaces, vector
+        from gymnasium.envs.registration import registry, register
         class Env:
             metadata = {}
+            _np_random = None
+    """,
+    "gymnasium/envs/__init__.py": "",
+    "gymnasium/envs/registration.py": """
+        import dataclasses
+        @dataclasses.dataclass
+        class EnvSpec:
+            id: str
+            entry_point: object = None
+            reward_threshold: object = None
+            nondeterministic: bool = False
+            max_episode_steps: object = None
+            kwargs: dict = dataclasses.field(default_factory=dict)
+            vector_entry_point: object = None
+        registry = {}
+        def register(id, **kwargs):
+            assert id not in registry, id
+            registry[id] = EnvSpec(id=id, **kwargs)
+    """,
+    "gymnasium/utils/__init__.py": "",
+    "gymnasium/utils/seeding.py": """
+        import numpy as np
+        def np_random(seed=None):
+            seq = np.random.SeedSequence(seed)
+            return np.random.Generator(np.random.PCG64(seq)), seq.entropy
     """,
     "gymnasium/spaces.py": """
         import numpy as np
@@ -86,6 +113,21 @@ CHECK = """
         assert isinstance(env, gymnasium.Env)
         assert type(env.action_space) is gymnasium.spaces.Box
         env.reset(seed=0)
+        # Seeded by the module gymnasium.Env.reset uses, a spec that makes another like it.
+        assert env._np_random_seed == 0, env._np_random_seed
+        assert env.spec.id == "lander_client/LunarLanderContinuous-v3", env.spec
+        assert env.spec.kwargs == {"address": ADDRESS, "continuous": True}, env.spec.kwargs
+        assert env.spec.max_episode_steps == 1000
+    registry = gymnasium.registry
+    assert set(registry) == {"lander_client/LunarLander-v3",
+                             "lander_client/LunarLanderContinuous-v3"}, registry
+    spec = registry["lander_client/LunarLander-v3"]
+    assert spec.entry_point == "lander_client.env:RemoteEnv"
+    assert spec.vector_entry_point == "lander_client.vector_env:RemoteVectorEnv"
+    assert spec.kwargs == {"continuous": False} and spec.max_episode_steps == 1000
+    import importlib
+    importlib.reload(lc)  # importing again registers nothing twice (register asserts)
+    assert lc.registration.register_envs() == []
     print("gymnasium path ok")
 """
 
