@@ -15,7 +15,7 @@ add_custom_command(OUTPUT ${py_stamp}
           ${LANDER_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/setup.py -q build_py --build-lib ${py_lib}
   COMMAND ${CMAKE_COMMAND} -E touch ${py_stamp}
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-  DEPENDS ${py_sources} ${CMAKE_CURRENT_SOURCE_DIR}/setup.py
+  DEPENDS ${py_sources} ${CMAKE_CURRENT_SOURCE_DIR}/setup.py ${CMAKE_CURRENT_SOURCE_DIR}/pyproject.toml
           ${PROJECT_SOURCE_DIR}/proto/lander/v1/lander.proto
   COMMENT "Building the lander_client Python package into the build tree"
   VERBATIM)
