@@ -22,6 +22,7 @@ TEST_PKGS=(
   clang libclang-rt-14-dev  # the ASan+UBSan and TSan builds of scripts/test.sh
   docker.io docker-compose debootstrap
   python3-yaml
+  chromium  # tests/monitoring: the training page loaded in a headless browser
 )
 # kubectl renders docker/k8s in a test (`kubectl kustomize`, offline). Debian ships it as
 # kubernetes-client; a kubectl that is already installed (e.g. a cloud SDK's, which dpkg would

@@ -1,5 +1,6 @@
 # Prometheus from Debian's own package, on the same base as the service images (so it builds
-# where no registry is reachable). Build context: docker/ (for prometheus.yml).
+# where no registry is reachable). Build context: docker/ (for prometheus.yml and the training
+# page, prometheus/consoles/lander.html: http://127.0.0.1:9090/consoles/lander.html).
 ARG BASE_IMAGE=debian:bookworm-slim
 FROM ${BASE_IMAGE}
 ENV DEBIAN_FRONTEND=noninteractive
@@ -12,6 +13,7 @@ RUN echo 'path-exclude /usr/share/javascript/moment-timezone/data/*' \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/log/apt /var/log/dpkg.log \
  && mkdir -p /prometheus && chown prometheus:prometheus /prometheus
 COPY prometheus.yml /etc/prometheus/prometheus.yml
+COPY prometheus/consoles/ /usr/share/lander/consoles/
 LABEL org.lander.image=prometheus
 RUN promtool check config /etc/prometheus/prometheus.yml
 USER prometheus
@@ -22,5 +24,5 @@ HEALTHCHECK --interval=5s --timeout=3s --retries=5 \
 ENTRYPOINT ["/usr/bin/prometheus"]
 CMD ["--config.file=/etc/prometheus/prometheus.yml", "--storage.tsdb.path=/prometheus", \
      "--web.listen-address=:9090", "--web.enable-lifecycle", \
-     "--web.console.libraries=/usr/share/prometheus/console_libraries", \
-     "--web.console.templates=/usr/share/prometheus/consoles"]
+     "--web.console.libraries=/usr/share/lander/consoles", \
+     "--web.console.templates=/usr/share/lander/consoles"]

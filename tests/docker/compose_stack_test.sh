@@ -233,6 +233,13 @@ wait_until 60 "Prometheus ready at $prom_url" curl -sf --max-time 3 "$prom_url/-
 wait_until 60 "Prometheus to find the 3 replicas by DNS and scrape them" \
   prom_at_least 'count(up{job="lander-server"} == 1)' 3
 log "3 replicas healthy and scraped"
+# The training page (docker/prometheus/consoles) is served by the image's Prometheus with the
+# console library its Debian package ships; tests/monitoring checks that its graphs draw.
+page="$(curl -sf --max-time 5 "$prom_url/consoles/lander.html")" ||
+  die "Prometheus does not serve the training page /consoles/lander.html"
+grep -q 'lander_trainer_episode_return_mean100' <<<"$page" || die "the training page lacks its graphs"
+curl -sf --max-time 5 "$prom_url/classic/static/js/prom_console.js" -o /dev/null ||
+  die "the image's Prometheus lacks its console library (prom_console.js)"
 
 # ---- 2. a client in another container: TLS and a token, or refused ------------------------
 log "lander-client play from a separate container on the stack's network (TLS, client.token)"
