@@ -221,17 +221,18 @@ def learner(work):
 
 
 def fuzz(work):
-    parts, crashes, seconds = [], 0, None
+    parts, crashes, seconds = [], 0, 0
     with open(os.path.join(work, "fuzz.out"), errors="replace") as f:
         for line in f:
             cells = line.split(None, 4)
             if len(cells) == 5 and cells[1].isdigit():
                 parts.append(f"{cells[0]} {int(float(cells[2])):,}/s")
                 crashes += not cells[4].startswith("ok")
-                seconds = cells[3]
+                seconds = max(seconds, int(cells[3]))  # a crash ends its target early
     if not parts:
         raise Missing("no target row in fuzz.out")
-    return f"{crashes} crashes; exec/s over about {seconds} s each: " + ", ".join(parts)
+    return (f"{crashes} crash{'' if crashes == 1 else 'es'}; exec/s over about {seconds} s each: "
+            + ", ".join(parts))
 
 
 def _load(work):

@@ -211,6 +211,19 @@ class HeadlineTableTest(unittest.TestCase):
         self.assertIn("sampled eval (100 ep.) median 250.0", line)
         self.assertIn("deterministic eval (100 ep.) median 366.0", line)
 
+    def test_fuzzing_counts_the_targets_that_crashed(self):
+        # fuzz.sh's own table (printf '%-16s %12s %10s %8s  %s\n'), a crash and a skip among it.
+        rows = [("target", "execs", "exec/s", "seconds", "result"),
+                ("request_runner", "52000", "1733", "30", "ok"),
+                ("checkpoint", "4100", "497", "9", "CRASH (exit 1): ERROR: AddressSanitizer"),
+                ("token_file", "-", "-", "-", "not built (skipped)")]
+        self._out("fuzz.out", "".join("%-16s %12s %10s %8s  %s\n" % r for r in rows),
+                  rc=1, step="fuzz")
+        line = self._row("Fuzzing")
+        self.assertIn("1 crash; exec/s over about 30 s each: request_runner 1,733/s, "
+                      "checkpoint 497/s", line)
+        self.assertNotIn("token_file", line)
+
     def test_a_seed_without_an_evaluation_is_not_measured(self):
         os.remove(os.path.join(self.work, "train_fast", "seed-2", "eval.log"))
         r = self._table()
