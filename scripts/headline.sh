@@ -13,7 +13,7 @@
 #
 #   --short        a few minutes in all: shorter cells, one training seed (fewer eval
 #                  episodes), no continuous training, 3 s load cases. Default: the full
-#                  run (about 20 minutes on 2 cores).
+#                  run (about 15 minutes on 2 shared cores; --short about 3).
 #   --markdown F   also write the table as Markdown: between `<!-- headline:begin -->` and
 #                  `<!-- headline:end -->` when F has those lines (README.md does), else as F.
 #   --build DIR    the Release build (default: build); it needs the benchmarks and the
