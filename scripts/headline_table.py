@@ -71,8 +71,10 @@ def _us(x):
 def fidelity(work):
     s = _load_json(work, "replay.out")["summary"]
     n = _num(s.get("episodes"), "episodes")
-    same = n - max(s["terrain_mismatches"], s["wind_mismatches"])
-    return f"{same}/{n} episodes identical (terrain, wind)"
+    terrain, wind = s["terrain_mismatches"], s["wind_mismatches"]
+    if terrain == 0 and wind == 0:
+        return f"{n}/{n} episodes identical (terrain, wind)"
+    return f"MISMATCHES in {n} episodes: terrain {terrain}, wind {wind}"
 
 
 def heuristic(work):
