@@ -72,7 +72,7 @@ mkdir -p "$work"
 # The figures of each mode: --short keeps each benchmark to seconds, training to one seed.
 if ((short)); then
   sim_seconds=0.5 bench=(--seconds 0.3 --rounds 2 --batches 1,64 --sessions 1,4)
-  fair=(--seconds 1 --rounds 2) py=(--seconds 1 --rounds 2 --transports unary)
+  fair=(--seconds 2 --rounds 4) py=(--seconds 1 --rounds 2 --transports unary)
   seeds=${seeds:-1} eval_episodes=20 continuous=0 learner_updates=20 load_seconds=3
   fuzz_seconds=5
 else
