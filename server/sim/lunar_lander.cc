@@ -34,14 +34,14 @@ constexpr double kViewportW = 600.0;
 constexpr double kViewportH = 400.0;
 constexpr int kChunks = 11;
 constexpr int kVelocityIterations = 6 * 30;
-// While the lander touches (or nearly touches) the ground, 3x Gymnasium's velocity iterations.
+// While the lander touches (or nearly touches) the ground, 5x Gymnasium's velocity iterations.
 // Box2D 2.3 solves a revolute joint at its limit as one 3x3 block (point and angle together);
 // 2.4.1 solves the motor, each limit and the point as separate rows, which under the ground's
 // load on the legs converge more slowly: with 180 iterations a landed lander's legs overshoot
-// their limits and it bobs, so it comes to rest (sleeps, +100) later than in Gymnasium. 540
+// their limits and it bobs, so it comes to rest (sleeps, +100) later than in Gymnasium. 900
 // iterations make landed episodes end as Gymnasium's do (docs/simulator.md, "Coming to rest");
 // flight, with no contact, keeps Gymnasium's 180 and is unchanged.
-constexpr int kContactVelocityIterations = 3 * kVelocityIterations;
+constexpr int kContactVelocityIterations = 5 * kVelocityIterations;
 constexpr int kPositionIterations = 2 * 30;
 
 constexpr double kW = kViewportW / kScale;

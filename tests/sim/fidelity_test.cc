@@ -74,9 +74,10 @@ TEST_F(FidelityTest, RandomPolicyEpisodesMostlyEndWhenGymnasiumsDo) {
     }
   }
   EXPECT_EQ(total, 20);
-  // 15 since contacts get 540 velocity iterations (docs/simulator.md, "Coming to rest"): two
-  // open-loop crashes now come one step apart, one more agrees (all 80: 28 agree, was 25).
-  EXPECT_GE(agree, 15) << "measured: 15 of 20 end at the same step with the same kind";
+  // 14 since contacts get 900 velocity iterations (docs/simulator.md, "Coming to rest"), 16
+  // with 180: these open-loop replays end in crashes, which is contact physics, so the count
+  // moves with it (all 80 episodes: 25 agree with either setting).
+  EXPECT_GE(agree, 14) << "measured: 14 of 20 end at the same step with the same kind";
 }
 
 }  // namespace
