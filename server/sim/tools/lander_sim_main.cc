@@ -162,7 +162,7 @@ int Heuristic(const std::string& seeds, bool continuous, bool wind, double gravi
 
 int Bench(double seconds, int threads) {
   const SimBenchResult r = RunSimBench(seconds, threads);
-  std::printf("(a) bare Box2D world step (180/60 iterations): %10.0f steps/s  (%.2f us/step)\n",
+  std::printf("(a) bare Box2D world step (env iterations):  %10.0f steps/s  (%.2f us/step)\n",
               r.world_steps_per_second, 1e6 / r.world_steps_per_second);
   std::printf("(b) full env step, random actions + resets:   %10.0f steps/s  (%.2f us/step)\n",
               r.env_steps_per_second, 1e6 / r.env_steps_per_second);
