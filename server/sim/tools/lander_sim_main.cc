@@ -172,7 +172,7 @@ int Bench(double seconds, int threads, bool as_json) {
                             .c_str());
     return 0;
   }
-  std::printf("(a) bare Box2D world step (180/60 iterations): %10.0f steps/s  (%.2f us/step)\n",
+  std::printf("(a) bare Box2D world step (env iterations):  %10.0f steps/s  (%.2f us/step)\n",
               r.world_steps_per_second, 1e6 / r.world_steps_per_second);
   std::printf("(b) full env step, random actions + resets:   %10.0f steps/s  (%.2f us/step)\n",
               r.env_steps_per_second, 1e6 / r.env_steps_per_second);
