@@ -4,13 +4,16 @@
 // RequestRunner and its worker pool, without gRPC:
 //  (1) time to rebuild a 16-env continuous vector whose episodes are 1,000 steps deep (Make
 //      with resume: validation, decoding, 16 replays of 1,000 steps on the pool, the
-//      bit-equality check), from the call to its completion;
+//      bit-equality check), from the call to its completion, alternated with the time the
+//      same 1,000 steps take as Step requests on a fresh vector (the physics floor of a
+//      replay on this machine and pool);
 //  (2) the journal's cost on Step throughput: the same workload with journal off and on,
 //      alternated round by round so both see the same machine load, at batch 64 and 1.
 // The 1,000-step episodes hover: Gymnasium's heuristic aimed 0.8 above its landing target
 // never touches the ground, and the bench checks that no episode ended (limit 1,200).
 
 #include <spdlog/spdlog.h>
+#include <time.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -30,6 +33,14 @@ namespace lander::server {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// CPU seconds of the whole process (every pool worker included): on a machine other
+// processes share, the work done, which waiting for a core does not inflate.
+double CpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 class Blocking final : public Completion {
  public:
@@ -120,6 +131,37 @@ v1::MakeRequest JournalDeepEpisodes(RequestRunner* runner, int num_envs, int dep
   return rebuild;
 }
 
+// CPU seconds for the rebuild's actions sent as Step requests of a fresh, reset vector.
+double TimeAsSteps(RequestRunner* runner, const v1::MakeRequest& rebuild) {
+  v1::MakeRequest make = rebuild;
+  make.clear_resume();
+  v1::MakeResponse made;
+  v1::ResetResponse reset;
+  if (!Make(runner, make, &made).ok() || !Reset(runner, made.vector_id(), &reset).ok()) return 0;
+  v1::StepRequest step;
+  step.set_vector_id(made.vector_id());
+  v1::StepResponse reply;
+  const int n = rebuild.resume_size();
+  const int depth = rebuild.resume(0).continuous_actions_size() / kContinuousActionSize;
+  const double start = CpuSeconds();
+  for (int t = 0; t < depth; ++t) {
+    step.clear_continuous_actions();
+    for (int i = 0; i < n; ++i) {
+      step.add_continuous_actions(rebuild.resume(i).continuous_actions(2 * t));
+      step.add_continuous_actions(rebuild.resume(i).continuous_actions(2 * t + 1));
+    }
+    (void)Step(runner, step, &reply);
+  }
+  const double seconds = CpuSeconds() - start;
+  Close(runner, made.vector_id());
+  return seconds;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
 int BenchRebuild(RequestRunner* runner, int repeats) {
   constexpr int kEnvs = 16;
   constexpr int kDepth = 1000;
@@ -128,25 +170,32 @@ int BenchRebuild(RequestRunner* runner, int repeats) {
     std::fprintf(stderr, "an episode ended before %d steps: no rebuild to time\n", kDepth);
     return 1;
   }
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms, as_steps_ms;
   for (int r = 0; r < repeats; ++r) {
     v1::MakeResponse made;
     const auto start = Clock::now();
+    const double cpu_start = CpuSeconds();
     const Status status = Make(runner, rebuild, &made);
     ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+    cpu_ms.push_back(1e3 * (CpuSeconds() - cpu_start));
     if (!status.ok()) {
       std::fprintf(stderr, "rebuild failed: %s\n", status.ToString().c_str());
       return 1;
     }
     Close(runner, made.vector_id());
+    as_steps_ms.push_back(1e3 * TimeAsSteps(runner, rebuild));
   }
-  std::sort(ms.begin(), ms.end());
-  std::printf("rebuild of %d envs x %d steps: median %.1f ms, min %.1f ms, max %.1f ms (%d runs)\n",
-              kEnvs, kDepth, ms[ms.size() / 2], ms.front(), ms.back(), repeats);
+  std::printf(
+      "rebuild of %d envs x %d steps: wall median %.1f ms (min %.1f, max %.1f, %d runs), CPU "
+      "median %.1f ms; the same steps as %d Step requests: CPU median %.1f ms; rebuild/steps "
+      "CPU %.2f\n",
+      kEnvs, kDepth, Median(ms), *std::min_element(ms.begin(), ms.end()),
+      *std::max_element(ms.begin(), ms.end()), repeats, Median(cpu_ms), kDepth, Median(as_steps_ms),
+      Median(cpu_ms) / Median(as_steps_ms));
   return 0;
 }
 
-// Seconds for `steps` random discrete Steps of a fresh vector of `num_envs`.
+// CPU seconds for `steps` random discrete Steps of a fresh vector of `num_envs`.
 double TimeSteps(RequestRunner* runner, int num_envs, bool journal, int steps) {
   v1::MakeRequest make;
   make.set_num_envs(num_envs);
@@ -160,7 +209,7 @@ double TimeSteps(RequestRunner* runner, int num_envs, bool journal, int steps) {
   for (int i = 0; i < num_envs; ++i) step.add_discrete_actions(0);
   v1::StepResponse reply;
   uint32_t x = 12345;
-  const auto start = Clock::now();
+  const double start = CpuSeconds();
   for (int t = 0; t < steps; ++t) {
     for (int i = 0; i < num_envs; ++i) {
       x = x * 1664525u + 1013904223u;
@@ -168,7 +217,7 @@ double TimeSteps(RequestRunner* runner, int num_envs, bool journal, int steps) {
     }
     (void)Step(runner, step, &reply);
   }
-  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  const double seconds = CpuSeconds() - start;
   Close(runner, made.vector_id());
   return seconds;
 }
@@ -176,12 +225,15 @@ double TimeSteps(RequestRunner* runner, int num_envs, bool journal, int steps) {
 void BenchJournal(RequestRunner* runner, int num_envs, int steps, int rounds) {
   double off = 0, on = 0;
   for (int r = 0; r < rounds; ++r) {
-    off += TimeSteps(runner, num_envs, false, steps);
+    // Each round in the other order, so that whatever one run leaves to the next (the
+    // disposal of its vector on the pool, the heap) falls on both sides alike.
+    if (r % 2 == 0) off += TimeSteps(runner, num_envs, false, steps);
     on += TimeSteps(runner, num_envs, true, steps);
+    if (r % 2 == 1) off += TimeSteps(runner, num_envs, false, steps);
   }
   const double env_steps = static_cast<double>(num_envs) * steps * rounds;
-  std::printf("batch %d: journal off %.0f env steps/s, on %.0f env steps/s, on/off %.3f\n",
-              num_envs, env_steps / off, env_steps / on, off / on);
+  std::printf("batch %d: journal off %.0f env steps per CPU s, on %.0f, on/off %.3f\n", num_envs,
+              env_steps / off, env_steps / on, off / on);
 }
 
 }  // namespace
@@ -190,7 +242,7 @@ void BenchJournal(RequestRunner* runner, int num_envs, int steps, int rounds) {
 int main(int argc, char** argv) {
   int workers = 2;
   int repeats = 10;
-  int rounds = 6;
+  int rounds = 20;
   CLI::App app{"lander_resume_bench: rebuild time and journal overhead (issue 17)"};
   app.add_option("--workers", workers, "Worker pool threads")->capture_default_str();
   app.add_option("--repeats", repeats, "Rebuilds to time")->capture_default_str();
@@ -204,7 +256,7 @@ int main(int argc, char** argv) {
   lander::server::RequestRunner runner(limits, &registry, &pool, nullptr);
   if (const int rc = lander::server::BenchRebuild(&runner, std::max(1, repeats)); rc != 0)
     return rc;
-  lander::server::BenchJournal(&runner, 64, 300, rounds);
-  lander::server::BenchJournal(&runner, 1, 6000, rounds);
+  lander::server::BenchJournal(&runner, 64, 100, rounds);
+  lander::server::BenchJournal(&runner, 1, 2000, rounds);
   return 0;
 }

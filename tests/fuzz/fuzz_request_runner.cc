@@ -1,9 +1,10 @@
 // Copyright 2026 The Lunar Lander Service Authors.
 //
 // Fuzzes the server's request path without a network: each input is a script of up to
-// kMaxOps requests (GetSpec, Make, Reset, Step, Close, Render, session requests parsed from raw
-// protobuf bytes, overlapping unary requests on one vector, a session ending, the lease
-// reaper) from two clients and three sessions, run through RequestRunner against an
+// kMaxOps requests (GetSpec, Make (journaled, or rebuilding envs from resume entries that are
+// crafted, altered or taken from earlier replies), Reset, Step, Close, Render, session requests
+// parsed from raw protobuf bytes, overlapping unary requests on one vector, a session ending, the
+// lease reaper) from two clients and three sessions, run through RequestRunner against an
 // in-process EnvRegistry and WorkerPool with small limits (an input cannot allocate more than
 // kLimits allows). After every request it checks what must always hold:
 //   - every request completes exactly once, and a failure has a non-OK code and a message;
@@ -11,11 +12,14 @@
 //   - a handle the caller does not own is NOT_FOUND, whatever the request;
 //   - the registry's live envs equal those of the vectors made and not yet closed, session
 //     ends close exactly the session's vectors, and the reaper exactly the leased ones;
-//   - successful replies have the sizes the contract gives and finite numbers.
+//   - successful replies have the sizes the contract gives and finite numbers; journaled
+//     vectors' replies carry EpisodeStart entries in env order within range, others none;
+//   - a refused or diverged rebuild leaves nothing allocated (the live-env count).
 
 #include <fuzzer/FuzzedDataProvider.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <condition_variable>
@@ -65,7 +69,16 @@ struct LiveVector {
   std::string owner;
   uint64_t session = 0;
   int num_envs = 0;
+  bool journal = false;
 };
+
+// An EpisodeStart seen in a Reset reply, with the observation its episode began with: a
+// zero-action resume entry made of both rebuilds the env (if the Make's spec matches).
+struct SeenStart {
+  std::string state;
+  std::vector<float> first_observation;
+};
+constexpr size_t kMaxSeenStarts = 16;
 
 WorkerPool& Pool() {
   static WorkerPool pool(2);  // two workers: batches of 8 envs are split into two chunks
@@ -137,6 +150,8 @@ class Harness {
   uint64_t PickHandle();
   v1::SessionRequest MakeRequest();
   void FillStep(uint64_t id, v1::StepRequest* step);
+  void FillResume(v1::MakeRequest* make);
+  void RememberStarts(const v1::ResetResponse& reset);
   Status Dispatch(const Caller& caller, const v1::SessionRequest& request,
                   v1::SessionResponse* reply);
   void Overlapping(const Caller& caller);
@@ -155,6 +170,7 @@ class Harness {
   RequestRunner runner_;
   std::map<uint64_t, LiveVector> live_;
   std::vector<uint64_t> handles_;  // every handle handed out, closed ones too
+  std::vector<SeenStart> seen_starts_;
   int renders_ = 0;
 };
 
@@ -201,6 +217,54 @@ void Harness::FillStep(uint64_t id, v1::StepRequest* step) {
   }
 }
 
+// Resume entries for about num_envs envs: a seen start as it was (zero actions and its first
+// observation: a rebuild that succeeds when the spec matches), a seen start altered, or bytes
+// made up; then random actions of either kind and an expected observation of 7 to 9 floats.
+void Harness::FillResume(v1::MakeRequest* make) {
+  const int count = std::max(0, make->num_envs() + in_.ConsumeIntegralInRange(-1, 1));
+  for (int i = 0; i < count; ++i) {
+    v1::EnvResume* env = make->add_resume();
+    const int kind = in_.ConsumeIntegralInRange(0, 3);
+    if (kind <= 1 && !seen_starts_.empty()) {
+      const SeenStart& seen =
+          seen_starts_[in_.ConsumeIntegralInRange<size_t>(0, seen_starts_.size() - 1)];
+      env->set_episode_start(seen.state);
+      if (kind == 0) {
+        env->mutable_expected_observation()->Add(seen.first_observation.begin(),
+                                                 seen.first_observation.end());
+        continue;
+      }
+      std::string* bytes = env->mutable_episode_start();
+      (*bytes)[in_.ConsumeIntegralInRange<size_t>(0, bytes->size() - 1)] ^=
+          static_cast<char>(in_.ConsumeIntegralInRange(1, 255));
+    } else {
+      env->set_episode_start(in_.ConsumeRandomLengthString(60));
+    }
+    const int steps = in_.ConsumeIntegralInRange(0, 14);
+    const bool continuous = in_.ConsumeBool();
+    for (int t = 0; t < steps; ++t) {
+      if (continuous) {
+        env->add_continuous_actions(static_cast<float>(fuzz::PickDouble(in_, 0.5)));
+        if (in_.ConsumeIntegralInRange(0, 15) != 0) env->add_continuous_actions(0.0f);
+      } else {
+        env->add_discrete_actions(in_.ConsumeIntegralInRange(-1, 4));
+      }
+    }
+    const int floats = in_.ConsumeIntegralInRange(7, 9);
+    for (int k = 0; k < floats; ++k) {
+      env->add_expected_observation(in_.ConsumeFloatingPointInRange(-1.0f, 1.0f));
+    }
+  }
+}
+
+void Harness::RememberStarts(const v1::ResetResponse& reset) {
+  for (const v1::EpisodeStart& start : reset.episode_starts()) {
+    if (seen_starts_.size() >= kMaxSeenStarts) seen_starts_.erase(seen_starts_.begin());
+    const auto row = reset.observations().begin() + start.env_index() * kObservationSize;
+    seen_starts_.push_back({start.state(), std::vector<float>(row, row + kObservationSize)});
+  }
+}
+
 v1::SessionRequest Harness::MakeRequest() {
   v1::SessionRequest r;
   switch (in_.ConsumeIntegralInRange(0, 9)) {
@@ -214,6 +278,8 @@ v1::SessionRequest Harness::MakeRequest() {
       make->set_num_envs(in_.ConsumeIntegralInRange(-1, 9));
       if (in_.ConsumeBool()) make->set_seed(in_.ConsumeIntegral<uint64_t>());
       make->set_autoreset_mode(static_cast<v1::AutoresetMode>(in_.ConsumeIntegralInRange(-1, 3)));
+      make->set_journal(in_.ConsumeBool());
+      if (in_.ConsumeIntegralInRange(0, 2) == 0) FillResume(make);
       break;
     }
     case 3: {
@@ -269,7 +335,8 @@ Status Harness::Dispatch(const Caller& caller, const v1::SessionRequest& request
       runner_.GetSpec(reply->mutable_spec());
       return Status::Ok();
     case v1::SessionRequest::kMake:
-      return runner_.Make(caller, request.make(), reply->mutable_make());
+      runner_.Make(caller, request.make(), reply->mutable_make(), waiter.completion());
+      break;
     case v1::SessionRequest::kClose:
       return runner_.Close(caller, request.close());
     case v1::SessionRequest::kReset:
@@ -289,6 +356,23 @@ Status Harness::Dispatch(const Caller& caller, const v1::SessionRequest& request
   DrainPool();  // a second completion, if any, would have happened by now
   FUZZ_CHECK(waiter.calls() == 1, "request completed %d times", waiter.calls());
   return status;
+}
+
+// Journaled vectors: entries in increasing env order, within range; others: none.
+template <typename Reply>
+void CheckEpisodeStarts(const Reply& reply, int n, bool journal) {
+  if (!journal) {
+    FUZZ_CHECK(reply.episode_starts_size() == 0, "episode starts on an unjournaled vector");
+    return;
+  }
+  int previous = -1;
+  for (const v1::EpisodeStart& start : reply.episode_starts()) {
+    FUZZ_CHECK(start.env_index() > previous && start.env_index() < n,
+               "episode start of env %d after %d in a vector of %d", start.env_index(), previous,
+               n);
+    FUZZ_CHECK(!start.state().empty(), "empty episode start");
+    previous = start.env_index();
+  }
 }
 
 void CheckStep(const v1::StepResponse& step, int n) {
@@ -332,7 +416,8 @@ void Harness::CheckReply(const Caller& caller, const v1::SessionRequest& request
                "lease %g for session %llu", made.lease_timeout_seconds(),
                static_cast<unsigned long long>(caller.session_id));
     FUZZ_CHECK(live_.count(made.vector_id()) == 0, "handle handed out twice");
-    live_[made.vector_id()] = {std::string(caller.client_id), caller.session_id, made.num_envs()};
+    live_[made.vector_id()] = {std::string(caller.client_id), caller.session_id, made.num_envs(),
+                               request.make().journal() || request.make().resume_size() > 0};
     handles_.push_back(made.vector_id());
   } else if (request.has_close()) {
     live_.erase(id);
@@ -340,8 +425,11 @@ void Harness::CheckReply(const Caller& caller, const v1::SessionRequest& request
     const int n = live_.at(id).num_envs;
     FUZZ_CHECK(reply.reset().observations_size() == n * kObservationSize, "reset reply size");
     FUZZ_CHECK(fuzz::AllFinite(reply.reset().observations()), "non-finite observation");
+    CheckEpisodeStarts(reply.reset(), n, live_.at(id).journal);
+    RememberStarts(reply.reset());
   } else if (request.has_step()) {
     CheckStep(reply.step(), live_.at(id).num_envs);
+    CheckEpisodeStarts(reply.step(), live_.at(id).num_envs, live_.at(id).journal);
   } else if (request.has_render()) {
     FUZZ_CHECK(
         reply.render().width() > 0 && reply.render().height() > 0 && !reply.render().data().empty(),
