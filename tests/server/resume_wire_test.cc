@@ -12,7 +12,6 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
-#include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
@@ -152,8 +151,6 @@ TEST(ResumeWireTest, DrainRefusesMakeFlagsRepliesAndEndsWhenClientsLeave) {
   const auto left_at = Clock::now();
   EXPECT_TRUE(session->Finish().ok());
   session.reset();
-  std::fprintf(stderr, "session left after %.3f s\n",
-               std::chrono::duration<double>(Clock::now() - left_at).count());
   const std::optional<int> exit_code = server->Wait(milliseconds(15000));
   ASSERT_TRUE(exit_code.has_value()) << "server still running after its session left";
   EXPECT_EQ(*exit_code, 0);
