@@ -48,51 +48,71 @@ class Journal:
         self.limit = int(limit)
         self._continuous = continuous
         self.starts = [None] * num_envs
-        self.counts = np.zeros(num_envs, np.int64)
         self.last_obs = np.zeros((num_envs, 8), np.float32)
-        self._rows = np.arange(num_envs)
         # One column past the limit: an env that passed it (a server that does not end
         # episodes there) stays at limit + 1 actions, which resume_entries refuses.
-        self._actions = self._allocate(min(self.limit, _FIRST_WIDTH) + 2)
+        self._allocate(min(self.limit, _FIRST_WIDTH) + 2, np.zeros(num_envs, np.int64))
         self._bound = 0  # >= counts.max(): checked against the width only when it may pass
 
-    def _allocate(self, width):
+    def _allocate(self, width, counts):
+        """Tables `width` actions wide, the first counts[i] of row i kept. Each env's next
+        action goes to flat position _next[i] (row base + count): one put() per step."""
         n = len(self.starts)
-        if self._continuous:
-            return np.zeros((n, width, 2), np.float32)
-        return np.zeros((n, width), np.int32)
+        actions = np.zeros((n, width, 2) if self._continuous else (n, width),
+                           np.float32 if self._continuous else np.int32)
+        if hasattr(self, "_actions"):
+            kept = self._actions.shape[1]
+            actions[:, :kept] = self._actions
+        self._actions = actions
+        # Continuous actions move as one complex64 (8 bytes: the two float32) per step.
+        self._flat = (actions.reshape(n * width, 2).view(np.complex64).reshape(-1)
+                      if self._continuous else actions.reshape(-1))
+        self._base = np.arange(n, dtype=np.int64) * width
+        self._next = self._base + counts
+
+    @property
+    def counts(self):
+        """Actions kept per env (a new array)."""
+        return self._next - self._base
 
     def _make_room(self):
-        self._bound = int(self.counts.max(initial=0))
+        counts = np.minimum(self.counts, self._actions.shape[1] - 1)
+        self._bound = int(counts.max(initial=0))
         width = self._actions.shape[1]
         if self._bound >= width - 1 and width < self.limit + 2:
-            grown = self._allocate(min(2 * width, self.limit + 2))
-            grown[:, :width] = self._actions
-            self._actions = grown
-        np.minimum(self.counts, self._actions.shape[1] - 1, out=self.counts)
+            self._allocate(min(2 * width, self.limit + 2), counts)
+        else:
+            self._next = self._base + counts
 
     def record_step(self, offset, actions, reply):
         """After a step that envs offset.. took: `actions` as sent (flat), `reply` the
         StepReply (its episode_starts indexed from `offset`)."""
         if self._bound >= self._actions.shape[1] - 1:
             self._make_room()
-        n = len(reply.observations)
-        if n == len(self.starts):
-            rows, counts, table = self._rows, self.counts, self._actions
+        obs = reply.observations
+        if len(obs) == len(self.starts):
+            positions = self._next
+            np.copyto(self.last_obs, obs)
         else:
-            rows, counts = self._rows[:n], self.counts[offset:offset + n]
-            table = self._actions[offset:offset + n]
-        table[rows, counts] = actions.reshape(-1, 2) if self._continuous else actions
-        counts += 1
+            positions = self._next[offset:offset + len(obs)]
+            self.last_obs[offset:offset + len(obs)] = obs
+        if self._continuous:
+            actions = actions.astype(np.float32, copy=False).view(np.complex64)
+        self._flat.put(positions, actions)
+        positions += 1
         self._bound += 1
-        self.record_reset(offset, reply)
+        if reply.episode_starts:
+            self._begin(offset, reply.episode_starts)
 
     def record_reset(self, offset, reply):
-        """After a reset (or step) of envs offset..: the episodes it began, the observations."""
+        """After a reset of envs offset..: the episodes it began, the observations."""
         self.last_obs[offset:offset + len(reply.observations)] = reply.observations
-        for index, state in reply.episode_starts:
+        self._begin(offset, reply.episode_starts)
+
+    def _begin(self, offset, starts):
+        for index, state in starts:
             self.starts[offset + index] = state
-            self.counts[offset + index] = 0
+            self._next[offset + index] = self._base[offset + index]
 
     def has_episodes(self, offset, count):
         return any(s is not None for s in self.starts[offset:offset + count])
@@ -103,13 +123,13 @@ class Journal:
     def resume_entries(self, offset, count):
         """pb.EnvResume for envs offset .. offset + count - 1; NotResumable if one of them has
         no episode to rebuild."""
-        entries = []
+        entries, counts = [], self.counts
         for i in range(offset, offset + count):
-            if self.starts[i] is None or self.counts[i] > self.limit:
+            if self.starts[i] is None or counts[i] > self.limit:
                 raise NotResumable(f"env {i} has no episode the journal can rebuild")
             entry = pb.EnvResume(episode_start=self.starts[i],
                                  expected_observation=self.last_obs[i].tolist())
-            taken = self._actions[i, :self.counts[i]]
+            taken = self._actions[i, :counts[i]]
             if self._continuous:
                 entry.continuous_actions.extend(taken.reshape(-1).tolist())
             else:

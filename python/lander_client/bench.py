@@ -192,8 +192,17 @@ def _measure(args, address, client, sim):
             "rounds": args.rounds, "cpp_client": client}
 
 
+def _journal_cell(envs, seconds, actions):
+    """(env steps/s, client CPU seconds per vector step) of envs.step over `seconds`."""
+    cpu = time.process_time()
+    steps_per_s = _python_cell(envs, seconds, actions)
+    steps = steps_per_s * seconds / envs.num_envs
+    return steps_per_s, (time.process_time() - cpu) / max(steps, 1)
+
+
 def _measure_journal(args, address):
-    """{batch: {"on": [steps/s per round], "off": [...]}}: the journal on and off in turns."""
+    """{batch: {"on": [(steps/s, cpu s/step) per round], "off": [...]}}: the journal on and
+    off in turns, the order swapped every round so that neither always goes first."""
     rng = np.random.default_rng(0)
     slice_seconds = args.seconds / args.rounds
     envs = {(b, on): lander_client.RemoteVectorEnv(b, address, resume=on,
@@ -205,10 +214,11 @@ def _measure_journal(args, address):
         for (b, _), env in envs.items():
             env.reset(seed=0)
             _python_cell(env, 0.1, actions[b])
-        for _ in range(args.rounds):
-            for (b, on), env in envs.items():
-                figures[b]["on" if on else "off"].append(
-                    _python_cell(env, slice_seconds, actions[b]))
+        for turn in range(args.rounds):
+            for b in args.batches:
+                for on in ((True, False) if turn % 2 else (False, True)):
+                    figures[b]["on" if on else "off"].append(
+                        _journal_cell(envs[(b, on)], slice_seconds, actions[b]))
         journaled = {b: envs[(b, True)]._journal is not None for b in args.batches}
     finally:
         for env in envs.values():
@@ -222,11 +232,15 @@ def report_journal(r, out=sys.stdout):
     p(f"lander_client bench --journal-overhead: server {r['address']}, {os.cpu_count()} cores, "
       f"load average {r['load'][0]:.2f}, {r['seconds']:g} s per cell in {r['rounds']} turns, "
       f"unary steps, one stream, discrete random actions, autoreset NEXT_STEP", file=out)
-    p("  batch  journal off  journal on   on/off  per-round on/off", file=out)
+    p("  batch  journal off  journal on  on/off (mean)  on/off (median of turns)  "
+      "client CPU us/step off  on", file=out)
     for b, cells in r["journal"].items():
-        on, off = _mean(cells["on"]), _mean(cells["off"])
-        rounds = " ".join(f"{a / o:.3f}" for a, o in zip(cells["on"], cells["off"]))
-        p(f"  {b:5d}  {off:11.0f}  {on:10.0f}   {on / off:6.3f}  {rounds}"
+        on = np.array(cells["on"])
+        off = np.array(cells["off"])
+        ratios = on[:, 0] / off[:, 0]
+        p(f"  {b:5d}  {off[:, 0].mean():11.0f}  {on[:, 0].mean():10.0f}  "
+          f"{on[:, 0].mean() / off[:, 0].mean():13.3f}  {np.median(ratios):24.3f}  "
+          f"{np.median(off[:, 1]) * 1e6:22.1f}  {np.median(on[:, 1]) * 1e6:3.1f}"
           + ("" if r["journaled"][b] else "  (server without resume: journal inactive)"),
           file=out)
     p("  (env steps/s; target: on/off >= 0.98 at batch 1 and 64; printed, not asserted)",

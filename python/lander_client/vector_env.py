@@ -124,6 +124,12 @@ class _Part:
         return True
 
 
+def _target_count(address):
+    """How many addresses a target lists (1 for a name or a single address)."""
+    scheme, _, rest = address.partition(":")
+    return rest.count(",") + 1 if scheme in ("ipv4", "ipv6") else 1
+
+
 def _rotated(address, shift):
     """`address` with its list of addresses ("ipv4:a,b,c") rotated by `shift`, so that a
     rebuild with pick_first does not go back to a draining replica listed first."""
@@ -663,9 +669,10 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                 if (refused or error.code not in _RETRY_CODES or attempt == attempts or
                         time.monotonic() + delay >= deadline):
                     self._give_up(fault, f"{error} (after {attempt} attempts)", refused, error,
-                                  log=_LOG.debug if attempts == 1 and not refused else None)
-            time.sleep(delay)
-            delay = min(2 * delay, _MAX_BACKOFF)
+                                  log=_LOG.debug if attempts and not refused else None)
+            if not attempts:  # a move tries the next replica at once
+                time.sleep(delay)
+                delay = min(2 * delay, _MAX_BACKOFF)
         self._parts[index] = part
         if old.draining and not old.session.gone():
             old.close()  # tell the draining server we are gone
@@ -690,8 +697,9 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                                            f"failed: {reason})") from cause
 
     def _move_draining(self):
-        """Moves the parts whose server said it drains to another server (one attempt each;
-        on failure they stay and the move is tried again later)."""
+        """Moves the parts whose server said it drains to another server (one attempt per
+        listed address, so the draining one is skipped; on failure they stay and the move is
+        tried again later)."""
         if self._journal is None:
             return
         now = time.monotonic()
@@ -700,7 +708,8 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                 continue
             fault = errors.UnavailableError("the server is draining")
             try:
-                self._rebuild(index, fault, now + self.connection.connect_timeout, attempts=1)
+                self._rebuild(index, fault, now + self.connection.connect_timeout,
+                              attempts=_target_count(self.connection.address))
                 self.stats.drains += 1
             except errors.LanderError:
                 if not self._refused:  # not a failure: the old vector still works

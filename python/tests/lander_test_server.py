@@ -11,7 +11,9 @@ import re
 import select
 import signal
 import socket
+import struct
 import subprocess
+import threading
 import time
 import urllib.request
 
@@ -154,3 +156,64 @@ class Replica:
 def address_list(replicas):
     """The gRPC target naming every replica ("ipv4:a:p,b:q,...")."""
     return "ipv4:" + ",".join(r.address for r in replicas)
+
+
+class CuttableProxy:
+    """A loopback TCP proxy to `upstream` ("host:port") whose cut() resets every connection
+    through it at once, as a network cut does; new connections are taken afterwards."""
+
+    def __init__(self, upstream):
+        host, port = upstream.rsplit(":", 1)
+        self._upstream = (host, int(port))
+        self._listener = socket.create_server(("127.0.0.1", 0))
+        self.address = "127.0.0.1:%d" % self._listener.getsockname()[1]
+        self._lock = threading.Lock()
+        self._sockets = []
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self):
+        while True:
+            try:
+                client, _ = self._listener.accept()
+            except OSError:
+                return
+            try:
+                server = socket.create_connection(self._upstream)
+            except OSError:
+                client.close()
+                continue
+            with self._lock:
+                self._sockets += [client, server]
+            for a, b in ((client, server), (server, client)):
+                threading.Thread(target=self._pump, args=(a, b), daemon=True).start()
+
+    @staticmethod
+    def _pump(source, sink):
+        try:
+            while True:
+                data = source.recv(65536)
+                if not data:
+                    break
+                sink.sendall(data)
+        except OSError:
+            pass
+        for s in (source, sink):
+            try:
+                s.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+
+    def cut(self):
+        """Resets (RST) every connection through the proxy."""
+        with self._lock:
+            sockets, self._sockets = self._sockets, []
+        for s in sockets:
+            try:
+                s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+                s.close()
+            except OSError:
+                pass
+
+    def close(self):
+        self._listener.close()
+        self.cut()
