@@ -4,8 +4,10 @@ server's EpisodeStart bytes, the actions sent since, and the last observation se
 (lander.proto, MakeRequest.resume). The server's envs are deterministic, so these rebuild
 them exactly on any replica of the same build.
 
-The actions live in preallocated NumPy arrays (one row per env, grown by doubling up to the
-episode limit), so that keeping them costs one vectorised write per step.
+Keeping them costs a list append per step: the journal holds the (immutable) request and
+reply bytes, and decodes the actions and the last observations only when a rebuild needs
+them. Bounded: requests older than every env's episode start are dropped, so at most about
+twice the episode limit are held.
 
 Thread-safety: none; its RemoteVectorEnv is used by one thread at a time.
 """
@@ -14,9 +16,8 @@ import dataclasses
 
 import numpy as np
 
+from lander_client import _wire
 from lander_client import lander_pb2 as pb
-
-_FIRST_WIDTH = 1024  # actions per env allocated up front (LunarLander's limit is 1000)
 
 
 @dataclasses.dataclass
@@ -41,98 +42,112 @@ class NotResumable(Exception):
     episode ran past its limit): a rebuild is impossible."""
 
 
-class Journal:
-    """Per env: where its episode began, the actions since, the last observation."""
+class _PartLog:
+    """The journal of one server-side vector (one stream) of `count` envs."""
 
-    def __init__(self, num_envs, limit, continuous):
+    def __init__(self, count):
+        self.starts = [None] * count
+        self.begin = [0] * count  # per env: absolute index of its episode's first request
+        self.requests = []  # the step requests sent since the oldest episode began
+        self.first = 0  # absolute index of requests[0]
+        self.last_reply = None  # (serialized reply, whether a SessionResponse)
+
+
+class Journal:
+    """Per env: where its episode began, the actions since, the last observation.
+
+    Nothing is decoded or copied while stepping: each step keeps a reference to the request
+    bytes it sent (its actions, packed) and to the reply bytes it got (its observations);
+    both are immutable. A rebuild decodes what it needs from them."""
+
+    def __init__(self, num_envs, limit, continuous, session_steps):
         self.limit = int(limit)
         self._continuous = continuous
-        self.starts = [None] * num_envs
-        self.last_obs = np.zeros((num_envs, 8), np.float32)
-        # One column past the limit: an env that passed it (a server that does not end
-        # episodes there) stays at limit + 1 actions, which resume_entries refuses.
-        self._allocate(min(self.limit, _FIRST_WIDTH) + 2, np.zeros(num_envs, np.int64))
-        self._bound = 0  # >= counts.max(): checked against the width only when it may pass
+        self._session_steps = session_steps
+        self._parts = {}  # offset -> _PartLog
+        self._most = 2 * self.limit + 2  # requests held per part before a trim
+        self._num_envs = num_envs
 
-    def _allocate(self, width, counts):
-        """Tables `width` actions wide, the first counts[i] of row i kept. Each env's next
-        action goes to flat position _next[i] (row base + count): one put() per step."""
-        n = len(self.starts)
-        actions = np.zeros((n, width, 2) if self._continuous else (n, width),
-                           np.float32 if self._continuous else np.int32)
-        if hasattr(self, "_actions"):
-            kept = self._actions.shape[1]
-            actions[:, :kept] = self._actions
-        self._actions = actions
-        # Continuous actions move as one complex64 (8 bytes: the two float32) per step.
-        self._flat = (actions.reshape(n * width, 2).view(np.complex64).reshape(-1)
-                      if self._continuous else actions.reshape(-1))
-        self._base = np.arange(n, dtype=np.int64) * width
-        self._next = self._base + counts
+    def _part(self, offset, count):
+        log = self._parts.get(offset)
+        if log is None:
+            log = self._parts[offset] = _PartLog(count)
+        return log
 
-    @property
-    def counts(self):
-        """Actions kept per env (a new array)."""
-        return self._next - self._base
-
-    def _make_room(self):
-        counts = np.minimum(self.counts, self._actions.shape[1] - 1)
-        self._bound = int(counts.max(initial=0))
-        width = self._actions.shape[1]
-        if self._bound >= width - 1 and width < self.limit + 2:
-            self._allocate(min(2 * width, self.limit + 2), counts)
-        else:
-            self._next = self._base + counts
-
-    def record_step(self, offset, actions, reply):
-        """After a step that envs offset.. took: `actions` as sent (flat), `reply` the
-        StepReply (its episode_starts indexed from `offset`)."""
-        if self._bound >= self._actions.shape[1] - 1:
-            self._make_room()
-        obs = reply.observations
-        if len(obs) == len(self.starts):
-            positions = self._next
-            np.copyto(self.last_obs, obs)
-        else:
-            positions = self._next[offset:offset + len(obs)]
-            self.last_obs[offset:offset + len(obs)] = obs
-        if self._continuous:
-            actions = actions.astype(np.float32, copy=False).view(np.complex64)
-        self._flat.put(positions, actions)
-        positions += 1
-        self._bound += 1
+    def record_step(self, offset, count, request, reply, data):
+        """After a step of envs offset .. offset + count - 1: `request` the bytes sent,
+        `reply` the StepReply (episode_starts indexed from `offset`), `data` its bytes."""
+        log = self._parts.get(offset) or self._part(offset, count)
+        log.requests.append(request)
+        log.last_reply = (data, self._session_steps)
         if reply.episode_starts:
-            self._begin(offset, reply.episode_starts)
+            self._begin(log, reply.episode_starts)
+        if len(log.requests) > self._most:
+            self._trim(log)
 
-    def record_reset(self, offset, reply):
-        """After a reset of envs offset..: the episodes it began, the observations."""
-        self.last_obs[offset:offset + len(reply.observations)] = reply.observations
-        self._begin(offset, reply.episode_starts)
+    def record_reset(self, offset, count, reply, data):
+        """After a reset of envs offset ..: the episodes it began, its reply's bytes."""
+        log = self._part(offset, count)
+        log.last_reply = (data, True)
+        self._begin(log, reply.episode_starts)
 
-    def _begin(self, offset, starts):
+    def _begin(self, log, starts):
+        now = log.first + len(log.requests)  # the request that began it is not replayed
         for index, state in starts:
-            self.starts[offset + index] = state
-            self._next[offset + index] = self._base[offset + index]
+            log.starts[index] = state
+            log.begin[index] = now
+
+    def _trim(self, log):
+        """Drops the requests no episode needs (older envs are past the limit anyway)."""
+        end = log.first + len(log.requests)
+        keep = max(min(log.begin), end - self.limit - 1)
+        del log.requests[:keep - log.first]
+        log.first = keep
 
     def has_episodes(self, offset, count):
-        return any(s is not None for s in self.starts[offset:offset + count])
+        log = self._parts.get(offset)
+        return log is not None and any(s is not None for s in log.starts)
 
     def replay_steps(self, offset, count):
-        return int(self.counts[offset:offset + count].sum())
+        log = self._parts.get(offset)
+        end = log.first + len(log.requests)
+        return sum(end - b for b in log.begin)
+
+    def _actions(self, request):
+        """The actions a step request carried, (count,) int32 or (count, 2) float32."""
+        step = (pb.SessionRequest.FromString(request).step if self._session_steps else
+                pb.StepRequest.FromString(request))
+        if self._continuous:
+            return np.array(step.continuous_actions, np.float32).reshape(-1, 2)
+        return np.array(step.discrete_actions, np.int32)
+
+    def _last_observations(self, log, count):
+        data, is_session = log.last_reply
+        if is_session:
+            return _wire.decode(data, count)[1].observations
+        return _wire.decode_step_response(data, count).observations
 
     def resume_entries(self, offset, count):
         """pb.EnvResume for envs offset .. offset + count - 1; NotResumable if one of them has
         no episode to rebuild."""
-        entries, counts = [], self.counts
-        for i in range(offset, offset + count):
-            if self.starts[i] is None or counts[i] > self.limit:
-                raise NotResumable(f"env {i} has no episode the journal can rebuild")
-            entry = pb.EnvResume(episode_start=self.starts[i],
-                                 expected_observation=self.last_obs[i].tolist())
-            taken = self._actions[i, :counts[i]]
+        log = self._parts.get(offset)
+        if log is None or log.last_reply is None:
+            raise NotResumable("no episode began yet")
+        end = log.first + len(log.requests)
+        for i in range(count):
+            if log.starts[i] is None or end - log.begin[i] > self.limit:
+                raise NotResumable(f"env {offset + i} has no episode the journal can rebuild")
+        first = min(log.begin)
+        taken = [self._actions(r) for r in log.requests[first - log.first:]]
+        obs = self._last_observations(log, count)
+        entries = []
+        for i in range(count):
+            entry = pb.EnvResume(episode_start=log.starts[i],
+                                 expected_observation=obs[i].tolist())
+            mine = [a[i] for a in taken[log.begin[i] - first:]]
             if self._continuous:
-                entry.continuous_actions.extend(taken.reshape(-1).tolist())
+                entry.continuous_actions.extend(np.array(mine, np.float32).reshape(-1).tolist())
             else:
-                entry.discrete_actions.extend(taken.tolist())
+                entry.discrete_actions.extend(int(a) for a in mine)
             entries.append(entry)
         return entries

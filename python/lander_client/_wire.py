@@ -119,7 +119,7 @@ class StepReply:
     """A step or reset result as NumPy arrays (owned, writable)."""
 
     __slots__ = ("observations", "rewards", "terminated", "truncated", "has_final",
-                 "final_observations", "episode_starts", "draining")
+                 "final_observations", "episode_starts", "draining", "raw")
 
     def __init__(self, num_envs):
         self.observations = np.zeros((num_envs, 8), np.float32)

@@ -215,7 +215,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
         self._make_spaces()
         if self._journaled:
             self._journal = _journal.Journal(self.num_envs, self.max_episode_steps,
-                                             self.continuous)
+                                             self.continuous, step_transport == "session")
 
     # ---- construction -----------------------------------------------------------------------
 
@@ -406,7 +406,8 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
         if len(self._parts) > 1:
             self._check_actions(actions)
         self._sent = actions
-        return [self._step_request(part) for part in self._parts]
+        self._requests = [self._step_request(part) for part in self._parts]
+        return self._requests
 
     def _step_window(self, part):
         width = 2 if self.continuous else 1
@@ -432,6 +433,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                 reply = _wire.decode_step_response(data, part.num_envs)
                 if self._journal is not None:
                     reply.draining = _draining(call)
+                    reply.raw = data
             except grpc.RpcError as error:
                 fault = errors.from_rpc_error(error)
                 try:
@@ -439,7 +441,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                 except errors.LanderError as error:
                     failure = failure or error
                     continue
-            replies.append(self._record_step(self._parts[index], reply))
+            replies.append(self._record_step(index, reply))
         self._move_draining()
         return self._raise_or(replies, failure)
 
@@ -452,11 +454,14 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
             raise errors.from_rpc_error(error) from None
         reply = _wire.decode_step_response(data, part.num_envs)
         reply.draining = _draining(call)
+        reply.raw = data
         return reply
 
-    def _record_step(self, part, reply):
+    def _record_step(self, index, reply):
         if self._journal is not None:
-            self._journal.record_step(part.offset, self._step_window(part), reply)
+            part = self._parts[index]
+            self._journal.record_step(part.offset, part.num_envs, self._requests[index],
+                                      reply, reply.raw)
             if reply.draining:
                 part.draining = True
         return reply
@@ -595,9 +600,9 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
             part = self._parts[index]
             if self._journal is not None:
                 if kind == "step":
-                    self._record_step(part, value)
+                    self._record_step(index, value)
                 else:
-                    self._journal.record_reset(part.offset, value)
+                    self._journal.record_reset(part.offset, part.num_envs, value, value.raw)
                     part.draining = part.draining or value.draining
             replies.append(value)
         self._move_draining()
@@ -605,11 +610,13 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
 
     @staticmethod
     def _receive(part, kind):
-        got, value = _wire.decode(part.session.receive(), part.num_envs)
+        data = part.session.receive()
+        got, value = _wire.decode(data, part.num_envs)
         if got == "error":
             raise errors.error_for(value.code, value.message)
         if got != kind:
             raise errors.LanderError(f"expected a {kind} reply from the server, got {got!r}")
+        value.raw = data
         return value
 
     # ---- resumption -------------------------------------------------------------------------

@@ -48,19 +48,37 @@ class WireTest(unittest.TestCase):
 
 class JournalTest(unittest.TestCase):
 
-    def reply(self, n, starts=(), obs=0.0):
-        reply = _wire.StepReply(n)
-        reply.observations[:] = obs
-        reply.episode_starts = list(starts)
-        return reply
+    @staticmethod
+    def step(journal, offset, actions, starts=(), obs=0.0, continuous=False):
+        request = pb.StepRequest(vector_id=1)
+        if continuous:
+            request.continuous_actions.extend(np.asarray(actions, np.float32).reshape(-1))
+        else:
+            request.discrete_actions.extend(actions)
+        n = len(actions) // 2 if continuous else len(actions)
+        reply = pb.StepResponse(observations=[obs] * 8 * n, rewards=[0.0] * n,
+                                terminated=[False] * n, truncated=[False] * n)
+        for index, state in starts:
+            reply.episode_starts.add(env_index=index, state=state)
+        data = reply.SerializeToString()
+        journal.record_step(offset, n, request.SerializeToString(),
+                            _wire.decode_step_response(data, n), data)
+
+    @staticmethod
+    def reset(journal, offset, n, starts):
+        reply = pb.ResetResponse(observations=[0.0] * 8 * n)
+        for index, state in starts:
+            reply.episode_starts.add(env_index=index, state=state)
+        data = pb.SessionResponse(reset=reply).SerializeToString()
+        journal.record_reset(offset, n, _wire.decode(data, n)[1], data)
 
     def test_actions_since_each_episode_start(self):
-        journal = _journal.Journal(3, limit=5, continuous=False)
+        journal = _journal.Journal(3, limit=5, continuous=False, session_steps=False)
         self.assertFalse(journal.has_episodes(0, 3))
-        journal.record_reset(0, self.reply(3, [(0, b"r0"), (1, b"r1"), (2, b"r2")]))
-        journal.record_step(0, np.array([1, 2, 3]), self.reply(3))
+        self.reset(journal, 0, 3, [(0, b"r0"), (1, b"r1"), (2, b"r2")])
+        self.step(journal, 0, [1, 2, 3])
         # Env 1's new episode began in this step: its action belongs to the old one.
-        journal.record_step(0, np.array([0, 3, 1]), self.reply(3, [(1, b"n1")], obs=2.5))
+        self.step(journal, 0, [0, 3, 1], [(1, b"n1")], obs=2.5)
         entries = journal.resume_entries(0, 3)
         self.assertEqual([e.episode_start for e in entries], [b"r0", b"n1", b"r2"])
         self.assertEqual([list(e.discrete_actions) for e in entries], [[1, 0], [], [3, 1]])
@@ -68,32 +86,40 @@ class JournalTest(unittest.TestCase):
         self.assertEqual(journal.replay_steps(0, 3), 4)
 
     def test_parts_are_journaled_at_their_offsets(self):
-        journal = _journal.Journal(4, limit=5, continuous=True)
-        journal.record_reset(0, self.reply(2, [(0, b"a"), (1, b"b")]))
-        journal.record_reset(2, self.reply(2, [(0, b"c"), (1, b"d")]))
-        journal.record_step(2, np.array([0.5, -0.5, 0.25, 1.0], np.float32), self.reply(2))
+        journal = _journal.Journal(4, limit=5, continuous=True, session_steps=False)
+        self.reset(journal, 0, 2, [(0, b"a"), (1, b"b")])
+        self.reset(journal, 2, 2, [(0, b"c"), (1, b"d")])
+        self.step(journal, 2, [0.5, -0.5, 0.25, 1.0], continuous=True)
         entries = journal.resume_entries(2, 2)
         self.assertEqual([e.episode_start for e in entries], [b"c", b"d"])
         self.assertEqual(list(entries[0].continuous_actions), [0.5, -0.5])
+        self.assertEqual(list(entries[1].continuous_actions), [0.25, 1.0])
         self.assertEqual(journal.replay_steps(0, 2), 0)
 
-    def test_grows_to_the_limit_and_no_further(self):
-        journal = _journal.Journal(1, limit=3000, continuous=False)
-        journal.record_reset(0, self.reply(1, [(0, b"s")]))
-        for t in range(3000):
-            journal.record_step(0, np.array([t % 4]), self.reply(1))
-        actions = journal.resume_entries(0, 1)[0].discrete_actions
-        self.assertEqual(list(actions), [t % 4 for t in range(3000)])
-        for _ in range(3):  # past the limit (no server does that): no crash, no rebuild
-            journal.record_step(0, np.array([1]), self.reply(1))
+    def test_bounded_by_the_limit(self):
+        journal = _journal.Journal(2, limit=100, continuous=False, session_steps=False)
+        self.reset(journal, 0, 2, [(0, b"s"), (1, b"s")])
+        for t in range(1000):  # env 0 begins an episode every 50 steps, env 1 every 100
+            starts = [(i, b"t%d" % t) for i in range(2) if (t + 1) % (50 * (i + 1)) == 0]
+            self.step(journal, 0, [t % 4, (t + 1) % 4], starts)
+            self.assertLessEqual(len(journal._parts[0].requests), 2 * 100 + 2)
+        for t in range(20):
+            self.step(journal, 0, [3, 2])
+        entries = journal.resume_entries(0, 2)
+        self.assertEqual(list(entries[0].discrete_actions), [3] * 20)
+        self.assertEqual(list(entries[1].discrete_actions), [2] * 20)
+
+    def test_past_the_limit_is_not_resumable(self):
+        journal = _journal.Journal(1, limit=3, continuous=False, session_steps=False)
+        self.reset(journal, 0, 1, [(0, b"s")])
+        for _ in range(4):  # no server does that: the episode would have ended
+            self.step(journal, 0, [1])
         with self.assertRaises(_journal.NotResumable):
             journal.resume_entries(0, 1)
-        journal.record_step(0, np.array([1]), self.reply(1, [(0, b"t")]))
-        self.assertEqual(list(journal.resume_entries(0, 1)[0].discrete_actions), [])
 
     def test_an_env_without_an_episode_is_not_resumable(self):
-        journal = _journal.Journal(2, limit=5, continuous=False)
-        journal.record_reset(0, self.reply(2, [(0, b"a")]))
+        journal = _journal.Journal(2, limit=5, continuous=False, session_steps=False)
+        self.reset(journal, 0, 2, [(0, b"a")])
         with self.assertRaises(_journal.NotResumable):
             journal.resume_entries(0, 2)
 

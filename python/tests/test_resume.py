@@ -277,7 +277,14 @@ class NotCuredTest(unittest.TestCase):
                 envs.step([0, 1])
             # What the client claims to have seen is not what a replay reaches (as on
             # another build or CPU): the server refuses the rebuild.
-            envs._journal.last_obs[1, 0] += 0.25
+            entries = envs._journal.resume_entries
+
+            def tampered(offset, count):
+                found = entries(offset, count)
+                found[1].expected_observation[0] += 0.25
+                return found
+
+            envs._journal.resume_entries = tampered
             kill_holder()
             with self.assertLogs("lander_client", "WARNING") as logs:
                 with self.assertRaises(lc.UnavailableError) as raised:
