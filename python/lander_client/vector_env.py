@@ -125,6 +125,12 @@ class _Part:
         return True
 
 
+def _target_count(address):
+    """How many addresses a target lists (1 for a name or a single address)."""
+    scheme, _, rest = address.partition(":")
+    return rest.count(",") + 1 if scheme in ("ipv4", "ipv6") else 1
+
+
 def _rotated(address, shift):
     """`address` with its list of addresses ("ipv4:a,b,c") rotated by `shift`, so that a
     rebuild with pick_first does not go back to a draining replica listed first."""
@@ -210,7 +216,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
         self._make_spaces()
         if self._journaled:
             self._journal = _journal.Journal(self.num_envs, self.max_episode_steps,
-                                             self.continuous)
+                                             self.continuous, step_transport == "session")
 
     # ---- construction -----------------------------------------------------------------------
 
@@ -402,7 +408,8 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
         if len(self._parts) > 1:
             self._check_actions(actions)
         self._sent = actions
-        return [self._step_request(part) for part in self._parts]
+        self._requests = [self._step_request(part) for part in self._parts]
+        return self._requests
 
     def _step_window(self, part):
         width = 2 if self.continuous else 1
@@ -428,6 +435,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                 reply = _wire.decode_step_response(data, part.num_envs)
                 if self._journal is not None:
                     reply.draining = _draining(call)
+                    reply.raw = data
             except grpc.RpcError as error:
                 fault = errors.from_rpc_error(error)
                 try:
@@ -435,7 +443,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                 except errors.LanderError as error:
                     failure = failure or error
                     continue
-            replies.append(self._record_step(self._parts[index], reply))
+            replies.append(self._record_step(index, reply))
         self._move_draining()
         return self._raise_or(replies, failure)
 
@@ -448,11 +456,14 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
             raise errors.from_rpc_error(error) from None
         reply = _wire.decode_step_response(data, part.num_envs)
         reply.draining = _draining(call)
+        reply.raw = data
         return reply
 
-    def _record_step(self, part, reply):
+    def _record_step(self, index, reply):
         if self._journal is not None:
-            self._journal.record_step(part.offset, self._step_window(part), reply)
+            part = self._parts[index]
+            self._journal.record_step(part.offset, part.num_envs, self._requests[index],
+                                      reply, reply.raw)
             if reply.draining:
                 part.draining = True
         return reply
@@ -591,9 +602,9 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
             part = self._parts[index]
             if self._journal is not None:
                 if kind == "step":
-                    self._record_step(part, value)
+                    self._record_step(index, value)
                 else:
-                    self._journal.record_reset(part.offset, value)
+                    self._journal.record_reset(part.offset, part.num_envs, value, value.raw)
                     part.draining = part.draining or value.draining
             replies.append(value)
         self._move_draining()
@@ -601,11 +612,13 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
 
     @staticmethod
     def _receive(part, kind):
-        got, value = _wire.decode(part.session.receive(), part.num_envs)
+        data = part.session.receive()
+        got, value = _wire.decode(data, part.num_envs)
         if got == "error":
             raise errors.error_for(value.code, value.message)
         if got != kind:
             raise errors.LanderError(f"expected a {kind} reply from the server, got {got!r}")
+        value.raw = data
         return value
 
     # ---- resumption -------------------------------------------------------------------------
@@ -665,9 +678,10 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                 if (refused or error.code not in _RETRY_CODES or attempt == attempts or
                         time.monotonic() + delay >= deadline):
                     self._give_up(fault, f"{error} (after {attempt} attempts)", refused, error,
-                                  log=_LOG.debug if attempts == 1 and not refused else None)
-            time.sleep(delay)
-            delay = min(2 * delay, _MAX_BACKOFF)
+                                  log=_LOG.debug if attempts and not refused else None)
+            if not attempts:  # a move tries the next replica at once
+                time.sleep(delay)
+                delay = min(2 * delay, _MAX_BACKOFF)
         self._parts[index] = part
         if old.draining and not old.session.gone():
             old.close()  # tell the draining server we are gone
@@ -692,8 +706,9 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                                            f"failed: {reason})") from cause
 
     def _move_draining(self):
-        """Moves the parts whose server said it drains to another server (one attempt each;
-        on failure they stay and the move is tried again later)."""
+        """Moves the parts whose server said it drains to another server (one attempt per
+        listed address, so the draining one is skipped; on failure they stay and the move is
+        tried again later)."""
         if self._journal is None:
             return
         now = time.monotonic()
@@ -702,7 +717,8 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                 continue
             fault = errors.UnavailableError("the server is draining")
             try:
-                self._rebuild(index, fault, now + self.connection.connect_timeout, attempts=1)
+                self._rebuild(index, fault, now + self.connection.connect_timeout,
+                              attempts=_target_count(self.connection.address))
                 self.stats.drains += 1
             except errors.LanderError:
                 if not self._refused:  # not a failure: the old vector still works
