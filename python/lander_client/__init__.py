@@ -12,6 +12,10 @@ Without Gymnasium, lander_client.make / make_vec take the same arguments.
 See docs/python.md for the API, the error mapping and the autoreset modes.
 """
 
+from __future__ import annotations
+
+from typing import Any, Dict, Optional, Sequence
+
 from lander_client.connection import DEFAULT_ADDRESS, ConnectionOptions
 from lander_client.env import RemoteEnv
 from lander_client.errors import (AbortedError, DeadlineExceededError, FailedPreconditionError,
@@ -30,7 +34,7 @@ __version__ = "0.1.0"
 ENV_IDS = registration.ENV_NAMES
 
 
-def _continuous(env_id, kwargs):
+def _continuous(env_id: str, kwargs: Dict[str, Any]) -> bool:
     name = env_id.split(":")[-1]
     if name.startswith(registration.NAMESPACE + "/"):
         name = name[len(registration.NAMESPACE) + 1:]
@@ -40,8 +44,10 @@ def _continuous(env_id, kwargs):
     return kwargs.pop("continuous", ENV_IDS[name])
 
 
-def make_vec(env_id="LunarLander-v3", num_envs=1, vectorization_mode=None, vector_kwargs=None,
-             wrappers=None, *, address=DEFAULT_ADDRESS, **kwargs):
+def make_vec(env_id: str = "LunarLander-v3", num_envs: int = 1,
+             vectorization_mode: Optional[str] = None,
+             vector_kwargs: Optional[Dict[str, Any]] = None, wrappers: Optional[Sequence[Any]] = None,
+             *, address: str = DEFAULT_ADDRESS, **kwargs: Any) -> RemoteVectorEnv:
     """gymnasium.make_vec's signature: a RemoteVectorEnv of `num_envs` envs of `env_id`.
     vectorization_mode is accepted and ignored (the envs run in the server); vector_kwargs
     (e.g. {"autoreset_mode": ...}) are passed on; per-env wrappers cannot run remotely."""
@@ -53,7 +59,7 @@ def make_vec(env_id="LunarLander-v3", num_envs=1, vectorization_mode=None, vecto
                            **kwargs)
 
 
-def make(env_id="LunarLander-v3", address=DEFAULT_ADDRESS, **kwargs):
+def make(env_id: str = "LunarLander-v3", address: str = DEFAULT_ADDRESS, **kwargs: Any) -> RemoteEnv:
     """gymnasium.make's shape: a RemoteEnv of `env_id`."""
     continuous = _continuous(env_id, kwargs)
     return RemoteEnv(address, continuous=continuous, **kwargs)

@@ -22,7 +22,7 @@ CLIENT_ID_KEY = "x-lander-client-id"
 TOKEN_ENV = "LANDER_TOKEN"
 
 
-def default_client_id():
+def default_client_id() -> str:
     """"<hostname>-<pid>", as the C++ client's DefaultClientId."""
     return f"{socket.gethostname()}-{os.getpid()}"
 
@@ -57,7 +57,7 @@ class ConnectionOptions:
     connect_timeout: float = 10.0
     channel_options: Sequence[Tuple[str, object]] = ()
 
-    def resolved_token(self):
+    def resolved_token(self) -> Optional[str]:
         if self.token:
             return self.token
         if self.token_file:
@@ -68,7 +68,7 @@ class ConnectionOptions:
             return token
         return os.environ.get(TOKEN_ENV) or None
 
-    def metadata(self):
+    def metadata(self) -> Tuple[Tuple[str, str], ...]:
         """The metadata every call sends."""
         pairs = [(CLIENT_ID_KEY, self.client_id or default_client_id())]
         token = self.resolved_token()
@@ -76,10 +76,10 @@ class ConnectionOptions:
             pairs.append(("authorization", f"Bearer {token}"))
         return tuple(pairs)
 
-    def uses_tls(self):
+    def uses_tls(self) -> bool:
         return bool(self.tls_ca or self.tls_cert or self.tls_key)
 
-    def credentials(self):
+    def credentials(self) -> grpc.ChannelCredentials:
         if bool(self.tls_cert) != bool(self.tls_key):
             raise ValueError("tls_cert and tls_key go together: give both (mutual TLS) or neither")
 
@@ -93,7 +93,7 @@ class ConnectionOptions:
             certificate_chain=read(self.tls_cert) if self.tls_cert else None)
 
 
-def make_channel(options, connection_index=0):
+def make_channel(options: ConnectionOptions, connection_index: int = 0) -> grpc.Channel:
     """A channel to `options.address`. Channels with different connection_index values never
     share a TCP connection (so several sessions can use several server I/O threads)."""
     args = [("grpc.use_local_subchannel_pool", 1),
@@ -108,7 +108,7 @@ def make_channel(options, connection_index=0):
     return grpc.insecure_channel(options.address, options=args)
 
 
-def wait_ready(channel, options):
+def wait_ready(channel: grpc.Channel, options: ConnectionOptions) -> None:
     """Blocks until `channel` is connected; UnavailableError after options.connect_timeout."""
     try:
         grpc.channel_ready_future(channel).result(timeout=options.connect_timeout)

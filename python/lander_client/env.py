@@ -10,6 +10,10 @@ It is a vector of one env with autoreset DISABLED, so after an episode ends, ste
 FailedPreconditionError until reset() is called (Gymnasium would let the physics run on).
 """
 
+from __future__ import annotations
+
+from typing import Any, Dict, Optional, Tuple
+
 import numpy as np
 
 from lander_client import _seeding
@@ -32,7 +36,7 @@ class RemoteEnv(StreamOwner, _EnvBase):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}
 
-    def __init__(self, address=conn.DEFAULT_ADDRESS, **kwargs):
+    def __init__(self, address: str = conn.DEFAULT_ADDRESS, **kwargs: Any) -> None:
         for key in ("num_envs", "autoreset_mode", "streams"):
             if key in kwargs:
                 raise TypeError(f"RemoteEnv takes no {key!r}: it is one env; use "
@@ -49,31 +53,32 @@ class RemoteEnv(StreamOwner, _EnvBase):
                                              self.max_episode_steps)
 
     @property
-    def unwrapped(self):
+    def unwrapped(self) -> RemoteEnv:
         return self
 
     @property
-    def closed(self):
+    def closed(self) -> bool:
         return self._vector.closed
 
-    def reset(self, *, seed=None, options=None):
+    def reset(self, *, seed: Optional[int] = None,
+              options: Optional[Dict[str, Any]] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
         """(observation (8,) float32, info {}). seed: None or a non-negative int; an int also
         re-seeds np_random, as gymnasium.Env.reset does (after the server accepted it)."""
         obs, _ = self._vector.reset(seed=None if seed is None else [seed])
         _seeding.reseed(self, seed)
         return obs[0], {}
 
-    def step(self, action):
+    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
         """(observation, reward float, terminated bool, truncated bool, info {})."""
         shaped = np.asarray(action).reshape(1, 2) if self.continuous else np.asarray(action).reshape(1)
         obs, rewards, terminated, truncated, _ = self._vector.step(shaped)
         return obs[0], float(rewards[0]), bool(terminated[0]), bool(truncated[0]), {}
 
-    def render(self):
+    def render(self) -> np.ndarray:
         """The current frame, (400, 600, 3) uint8. Needs render_mode="rgb_array"."""
         return self._vector.render()[0]
 
-    def close(self):
+    def close(self) -> None:
         vector = getattr(self, "_vector", None)
         if vector is not None:
             vector.close()
@@ -82,5 +87,5 @@ class RemoteEnv(StreamOwner, _EnvBase):
         pass  # the vector's own __del__ ends its stream
 
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"RemoteEnv(address={self._vector.connection.address!r}, continuous={self.continuous})"

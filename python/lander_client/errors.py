@@ -18,6 +18,8 @@ A refused request changes nothing on the server; the env stays usable. Unavailab
 a session means the stream broke and its envs are gone: make a new env.
 """
 
+from typing import Optional, Union
+
 import grpc
 
 
@@ -26,7 +28,7 @@ class LanderError(RuntimeError):
 
     code = grpc.StatusCode.UNKNOWN
 
-    def __init__(self, details, code=None):
+    def __init__(self, details: str, code: Optional[grpc.StatusCode] = None) -> None:
         if code is not None:
             self.code = code
         self.details = details
@@ -76,7 +78,7 @@ _BY_CODE = {cls.code: cls for cls in (
 _BY_VALUE = {code.value[0]: code for code in grpc.StatusCode}
 
 
-def error_for(code, details):
+def error_for(code: Union[grpc.StatusCode, int], details: str) -> LanderError:
     """The exception for `code` (a grpc.StatusCode or its integer value) and message."""
     if isinstance(code, int):
         code = _BY_VALUE.get(code, grpc.StatusCode.UNKNOWN)
@@ -84,7 +86,7 @@ def error_for(code, details):
     return cls(details) if cls is not None else LanderError(details, code)
 
 
-def from_rpc_error(error):
+def from_rpc_error(error: grpc.RpcError) -> LanderError:
     """The LanderError for a grpc.RpcError raised by a call."""
     code = error.code() if hasattr(error, "code") else grpc.StatusCode.UNKNOWN
     details = error.details() if hasattr(error, "details") else str(error)

@@ -5,6 +5,7 @@ promotes float32 scalars combined with Python floats, so its actions match the C
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 def _targets(obs):
@@ -19,7 +20,7 @@ def _targets(obs):
     return angle_todo, hover_todo
 
 
-def heuristic_actions(obs):
+def heuristic_actions(obs: ArrayLike) -> np.ndarray:
     """Discrete actions (0 noop, 1 left, 2 main, 3 right), int64, one per row of `obs`
     (shape (8,) gives a scalar array)."""
     angle, hover = _targets(obs)
@@ -27,7 +28,7 @@ def heuristic_actions(obs):
                      [2, 3, 1], 0).astype(np.int64)
 
 
-def heuristic_continuous_actions(obs):
+def heuristic_continuous_actions(obs: ArrayLike) -> np.ndarray:
     """Continuous actions [main, lateral] in [-1, 1], float64, shape obs.shape[:-1] + (2,)."""
     angle, hover = _targets(obs)
     return np.stack([np.clip(hover * 20 - 1, -1.0, 1.0), np.clip(-angle * 20, -1.0, 1.0)],

@@ -15,7 +15,12 @@ It needs the vector made with autoreset_mode=SAME_STEP (make_sb3_vec_env does th
 stable_baselines3 is importable the class derives from its VecEnv.
 """
 
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from lander_client import spaces
 from lander_client._stream_owner import StreamOwner
@@ -33,13 +38,13 @@ _ENV_ATTRIBUTES = ("observation_space", "action_space", "render_mode", "metadata
                    "max_episode_steps", "continuous", "spec")
 
 
-def make_sb3_vec_env(num_envs, address="127.0.0.1:50051", **kwargs):
+def make_sb3_vec_env(num_envs: int, address: str = "127.0.0.1:50051", **kwargs: Any) -> SB3VecEnv:
     """A new RemoteVectorEnv in SAME_STEP mode, wrapped for SB3."""
     return SB3VecEnv(RemoteVectorEnv(num_envs, address,
                                      autoreset_mode=spaces.AutoresetMode.SAME_STEP, **kwargs))
 
 
-def tile_images(images):
+def tile_images(images: ArrayLike) -> np.ndarray:
     """The frames on a near-square grid (as SB3's tile_images): one (H*rows, W*cols, 3)."""
     images = np.asarray(images)
     n, h, w, c = images.shape
@@ -76,7 +81,7 @@ class SB3VecEnv(StreamOwner, _VecEnvBase):
 
     # ---- the VecEnv API ---------------------------------------------------------------------
 
-    def seed(self, seed=None):
+    def seed(self, seed: Optional[int] = None) -> List[Optional[int]]:
         """Seeds the next reset: env i gets seed + i (a random seed when None). Returns the
         seeds."""
         if seed is None:
@@ -84,13 +89,13 @@ class SB3VecEnv(StreamOwner, _VecEnvBase):
         self._seeds = [seed + i for i in range(self.num_envs)]
         return self._seeds
 
-    def set_options(self, options=None):
+    def set_options(self, options: Any = None) -> None:
         """Options for the next reset (LunarLander takes none; kept for the API)."""
         options = options or {}
         self._options = (list(options) if isinstance(options, list) else
                          [dict(options) for _ in range(self.num_envs)])
 
-    def reset(self):
+    def reset(self) -> np.ndarray:
         seeds = self._seeds if any(s is not None for s in self._seeds) else None
         obs, _ = self.venv.reset(seed=seeds)
         self.reset_infos = [{} for _ in range(self.num_envs)]
@@ -98,10 +103,10 @@ class SB3VecEnv(StreamOwner, _VecEnvBase):
         self._options = [{} for _ in range(self.num_envs)]
         return obs
 
-    def step_async(self, actions):
+    def step_async(self, actions: np.ndarray) -> None:
         self.venv.step_async(actions)
 
-    def step_wait(self):
+    def step_wait(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, List[Dict[str, Any]]]:
         obs, rewards, terminated, truncated, infos = self.venv.step_wait()
         dones = terminated | truncated
         step_infos = [{"TimeLimit.truncated": bool(truncated[i] and not terminated[i])}
@@ -113,11 +118,12 @@ class SB3VecEnv(StreamOwner, _VecEnvBase):
                 self.reset_infos[i] = {}
         return obs, rewards.astype(np.float32), dones, step_infos
 
-    def step(self, actions):
+    def step(self, actions: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                 List[Dict[str, Any]]]:
         self.step_async(actions)
         return self.step_wait()
 
-    def close(self):
+    def close(self) -> None:
         self.venv.close()
 
     def _indices(self, indices):
@@ -127,7 +133,7 @@ class SB3VecEnv(StreamOwner, _VecEnvBase):
             return [int(indices)]
         return list(indices)
 
-    def get_attr(self, attr_name, indices=None):
+    def get_attr(self, attr_name: str, indices: Any = None) -> List[Any]:
         """The value of a per-env attribute (one of _ENV_ATTRIBUTES) for each index."""
         if attr_name not in _ENV_ATTRIBUTES:
             raise AttributeError(f"remote envs have no attribute {attr_name!r}; readable: "
@@ -140,11 +146,12 @@ class SB3VecEnv(StreamOwner, _VecEnvBase):
             value = getattr(self.venv, attr_name)
         return [value for _ in self._indices(indices)]
 
-    def set_attr(self, attr_name, value, indices=None):
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
         raise AttributeError(f"cannot set {attr_name!r} on remote envs: they live in "
                              f"lander-server; make a new vector with the options you want")
 
-    def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+    def env_method(self, method_name: str, *method_args: Any, indices: Any = None,
+                   **method_kwargs: Any) -> List[Any]:
         """Only "render" is meaningful remotely: the frames of the given envs."""
         if method_name != "render":
             raise AttributeError(f"remote envs have no method {method_name!r} callable "
@@ -152,16 +159,16 @@ class SB3VecEnv(StreamOwner, _VecEnvBase):
         frames = self.venv.render()
         return [frames[i] for i in self._indices(indices)]
 
-    def env_is_wrapped(self, wrapper_class, indices=None):
+    def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> List[bool]:
         return [False for _ in self._indices(indices)]
 
-    def get_images(self):
+    def get_images(self) -> Sequence[Optional[np.ndarray]]:
         """One frame per env, or Nones when the vector was made without rgb_array."""
         if self.venv.render_mode != "rgb_array":
             return [None] * self.num_envs
         return list(self.venv.render())
 
-    def render(self, mode=None):
+    def render(self, mode: Optional[str] = None) -> Optional[np.ndarray]:
         """All frames tiled into one image (SB3's VecEnv.render for "rgb_array")."""
         images = self.get_images()
         if images[0] is None:
@@ -169,6 +176,6 @@ class SB3VecEnv(StreamOwner, _VecEnvBase):
         return tile_images(images)
 
     @property
-    def unwrapped(self):
+    def unwrapped(self) -> SB3VecEnv:
         return self
 

@@ -6,6 +6,7 @@ Discrete and MultiDiscrete below, which have the attributes and methods RL code 
 """
 
 import enum
+from typing import Any
 
 import numpy as np
 
@@ -113,7 +114,7 @@ if HAVE_GYMNASIUM:  # pragma: no cover
     Box, Discrete, MultiDiscrete = _gym_spaces.Box, _gym_spaces.Discrete, _gym_spaces.MultiDiscrete
 
 
-def batch_space(space, n):
+def batch_space(space: Any, n: int) -> Any:
     """Gymnasium's batch_space (its own when importable) for the lander's two spaces."""
     if HAVE_GYMNASIUM:  # pragma: no cover
         return gymnasium.vector.utils.batch_space(space, n)
@@ -136,7 +137,7 @@ if HAVE_GYMNASIUM:  # pragma: no cover
     AutoresetMode = getattr(gymnasium.vector, "AutoresetMode", _AutoresetMode)
 
 
-def autoreset_mode(value):
+def autoreset_mode(value: Any) -> Any:
     """The AutoresetMode for an AutoresetMode, its value ("SameStep") or its name
     ("SAME_STEP", case-insensitive)."""
     if isinstance(value, enum.Enum):

@@ -18,8 +18,13 @@ Thread-safety: one thread at a time. Not picklable (it owns live streams): make 
 process instead.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Union
+
 import grpc
 import numpy as np
+from numpy.typing import ArrayLike
 
 from lander_client import _seeding
 from lander_client import _wire
@@ -29,6 +34,9 @@ from lander_client import lander_pb2 as pb
 from lander_client import spaces
 from lander_client._session import Session, unwrap
 from lander_client._stream_owner import StreamOwner
+
+if TYPE_CHECKING:  # pragma: no cover
+    from lander_client.sb3 import SB3VecEnv
 
 if spaces.HAVE_GYMNASIUM:  # pragma: no cover - not importable in the tests
     import gymnasium.vector
@@ -41,6 +49,8 @@ _AUTORESET_PROTO = {
     "SameStep": pb.AUTORESET_MODE_SAME_STEP,
     "Disabled": pb.AUTORESET_MODE_DISABLED,
 }
+# (observations, rewards, terminations, truncations, infos)
+StepResult = Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]
 RENDER_FPS = 50  # LunarLander's metadata["render_fps"]
 STEP_METHOD = "/lander.v1.LanderService/Step"
 STEP_TRANSPORTS = ("unary", "session")
@@ -110,11 +120,16 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
     `connection=ConnectionOptions(...)`.
     """
 
-    def __init__(self, num_envs=1, address=conn.DEFAULT_ADDRESS, *, continuous=False,
-                 gravity=None, enable_wind=False, wind_power=None, turbulence_power=None,
-                 max_episode_steps=None, autoreset_mode=spaces.AutoresetMode.NEXT_STEP,
-                 render_mode=None, streams=1, step_transport="unary", step_timeout=60.0,
-                 connection=None, **connection_options):
+    def __init__(self, num_envs: int = 1, address: str = conn.DEFAULT_ADDRESS, *,
+                 continuous: bool = False, gravity: Optional[float] = None,
+                 enable_wind: bool = False, wind_power: Optional[float] = None,
+                 turbulence_power: Optional[float] = None,
+                 max_episode_steps: Optional[int] = None,
+                 autoreset_mode: Any = spaces.AutoresetMode.NEXT_STEP,
+                 render_mode: Optional[str] = None, streams: int = 1,
+                 step_transport: str = "unary", step_timeout: float = 60.0,
+                 connection: Optional[conn.ConnectionOptions] = None,
+                 **connection_options: Any) -> None:
         self._parts = []
         self.closed = True
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
@@ -198,21 +213,22 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
         self.max_episode_steps = limit
 
     @property
-    def autoreset_mode(self):
+    def autoreset_mode(self) -> Any:
         return self.metadata["autoreset_mode"]
 
     @property
-    def vector_ids(self):
+    def vector_ids(self) -> List[int]:
         """The server's handles of this env's vectors, one per stream."""
         return [part.vector_id for part in self._parts]
 
     @property
-    def unwrapped(self):
+    def unwrapped(self) -> RemoteVectorEnv:
         return self
 
     # ---- reset ------------------------------------------------------------------------------
 
-    def reset(self, *, seed=None, options=None):
+    def reset(self, *, seed: Union[int, Sequence[Optional[int]], None] = None,
+              options: Optional[Dict[str, Any]] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
         """Resets every env, or with options={"reset_mask": bool array} only the envs marked
         True (the others keep their state and report their last observation). seed: None
         (continue each env's random stream), an int (env i gets seed + i) or a list of one
@@ -281,7 +297,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
 
     # ---- step -------------------------------------------------------------------------------
 
-    def step_async(self, actions):
+    def step_async(self, actions: ArrayLike) -> None:
         """Sends the step without waiting for its result (fetch it with step_wait), so that the
         caller's work overlaps the server's physics."""
         requests = self._step_requests(actions)
@@ -294,7 +310,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                 part.session.send(request)
         self._step_pending = True
 
-    def step_wait(self):
+    def step_wait(self) -> StepResult:
         """The result of the step sent by step_async: (observations, rewards, terminations,
         truncations, infos)."""
         if not self._step_pending:
@@ -305,7 +321,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
             return self._step_result(self._unary_replies(futures))
         return self._step_result(self._receive_all("step"))
 
-    def step(self, actions):
+    def step(self, actions: ArrayLike) -> StepResult:
         """One action per env (ints for Discrete(4), [main, lateral] pairs for the continuous
         lander). Returns (observations, rewards, terminations, truncations, infos)."""
         if self.step_transport != "unary":
@@ -422,7 +438,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
 
     # ---- render -----------------------------------------------------------------------------
 
-    def render(self):
+    def render(self) -> Tuple[np.ndarray, ...]:
         """A tuple of num_envs frames, each (400, 600, 3) uint8 (Gymnasium's rgb_array),
         drawn by the server. Needs render_mode="rgb_array"."""
         self._check_idle()
@@ -488,7 +504,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
     def _concat(arrays):
         return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
 
-    def close(self, **kwargs):
+    def close(self, **kwargs: Any) -> None:
         """Closes the envs on the server and ends the streams. Idempotent; never raises."""
         parts, self._parts = self._parts, []
         for part in parts:
@@ -507,12 +523,12 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
             part.abort()
 
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (f"RemoteVectorEnv(num_envs={self.num_envs}, address={self.connection.address!r}, "
                 f"continuous={self.continuous}, autoreset_mode={self.autoreset_mode.name}, "
                 f"streams={len(self._parts)}, step_transport={self.step_transport!r})")
 
-    def to_sb3(self):
+    def to_sb3(self) -> SB3VecEnv:
         """This vector as a Stable-Baselines3 VecEnv (needs autoreset_mode=SAME_STEP)."""
         from lander_client.sb3 import SB3VecEnv
         return SB3VecEnv(self)
