@@ -10,7 +10,7 @@ if(NOT TARGET lander-server OR NOT EXISTS ${PROJECT_SOURCE_DIR}/tests/support/CM
   return()
 endif()
 
-add_executable(client_tests remote_vector_env_test.cc cli_test.cc channel_test.cc)
+add_executable(client_tests remote_vector_env_test.cc resume_test.cc cli_test.cc channel_test.cc)
 target_link_libraries(client_tests PRIVATE lander_client lander_test_support
                                            nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(client_tests

@@ -25,3 +25,11 @@ target_compile_definitions(trainer_e2e_test
 add_dependencies(trainer_e2e_test lander-train)
 gtest_discover_tests(trainer_e2e_test PROPERTIES LABELS integration)
 
+# The chaos run of docs/reliability.md, bounded for CI: replicas killed and drained under a
+# short training run, which must match the undisturbed run byte for byte.
+add_test(NAME trainer_chaos_test
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/chaos.sh --build-dir ${CMAKE_BINARY_DIR}
+          --out ${CMAKE_CURRENT_BINARY_DIR}/chaos --seed 7 --min-faults 3 --min-interval 0.5
+          --max-interval 1.5 --time-limit 150 -- --steps 200000)
+set_tests_properties(trainer_chaos_test PROPERTIES LABELS integration TIMEOUT 330
+                     RUN_SERIAL TRUE)

@@ -166,36 +166,73 @@ TEST_F(TrainerE2eTest, EnvsSpreadOverTwoServers) {
   }
 }
 
-TEST_F(TrainerE2eTest, RecoversWhenTheServerIsKilledAndRestarted) {
-  const std::string address = server_->grpc_address();
+// Trains Tiny(40) on one server, which is SIGKILLed once training is under way and brought
+// back on the same port after 300 ms.
+void TrainThroughARestart(ServerProcess* server, const fs::path& dir, bool resume, TrainOptions o,
+                          TrainerMetrics* metrics, TrainResult* result) {
+  const std::string address = server->grpc_address();
   RemoteEnvConfig config;
   config.servers = {address};
+  config.resume = resume;
   auto remote = MakeRemoteEnvFactory(config);
-  TrainOptions o = Tiny(40);
-  o.output_dir = (dir_ / "run").string();
+  o.output_dir = (dir / "run").string();
   o.checkpoint_every = 1;
-  TrainerMetrics metrics(kPresetFast);
-  TrainResult result;
   Status status;
-  std::thread trainer([&] { status = Train(o, remote.get(), &metrics, nullptr, &result); });
-  // Kill the server once training is under way, then bring up a new one on the same port.
-  ASSERT_TRUE(WaitFor([&] { return fs::exists(dir_ / "run" / "checkpoint.bin"); },
+  std::thread trainer([&] { status = Train(o, remote.get(), metrics, nullptr, result); });
+  ASSERT_TRUE(WaitFor([&] { return fs::exists(dir / "run" / "checkpoint.bin"); },
                       std::chrono::seconds(30)));
-  server_->Signal(SIGKILL);
-  server_->Wait(std::chrono::seconds(10));
+  server->Signal(SIGKILL);
+  server->Wait(std::chrono::seconds(10));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   std::unique_ptr<ServerProcess> restarted;
-  ASSERT_TRUE(ServerProcess::Start(std::vector<std::string>{"--listen", address}, &restarted).ok());
+  Status started = ServerProcess::Start(std::vector<std::string>{"--listen", address}, &restarted);
   trainer.join();
+  ASSERT_TRUE(started.ok()) << started.ToString();
   ASSERT_TRUE(status.ok()) << status.ToString();
+}
+
+double CounterValue(TrainerMetrics& metrics, const std::string& name) {
+  for (const auto& f : metrics.registry().Collect()) {
+    if (f.name == name) return f.metric[0].counter.value;
+  }
+  return -1;
+}
+
+TEST_F(TrainerE2eTest, WithoutResumeRecoversByReMakingTheEnvsWhenTheServerIsRestarted) {
+  TrainerMetrics metrics(kPresetFast);
+  TrainResult result;
+  TrainThroughARestart(server_.get(), dir_, /*resume=*/false, Tiny(40), &metrics, &result);
   EXPECT_GE(result.env_failures, 1);
+  EXPECT_EQ(result.recovery.rebuilds, 0);
   EXPECT_EQ(result.updates, 40);
   EXPECT_EQ(result.env_steps, 40 * 256);
-  double failures = 0;
-  for (const auto& f : metrics.registry().Collect()) {
-    if (f.name == "lander_trainer_env_failures_total") failures = f.metric[0].counter.value;
+  EXPECT_EQ(CounterValue(metrics, "lander_trainer_env_failures_total"),
+            static_cast<double>(result.env_failures));
+}
+
+TEST_F(TrainerE2eTest, WithResumeARestartedServerIsInvisibleToTraining) {
+  auto local = MakeLocalEnvFactory(1);
+  TrainResult undisturbed;
+  ASSERT_TRUE(Train(Tiny(40), local.get(), nullptr, nullptr, &undisturbed).ok());
+  TrainerMetrics metrics(kPresetFast);
+  TrainResult result;
+  TrainThroughARestart(server_.get(), dir_, /*resume=*/true, Tiny(40), &metrics, &result);
+  EXPECT_EQ(result.env_failures, 0);
+  EXPECT_GE(result.recovery.rebuilds, 1);
+  EXPECT_EQ(result.recovery.failures, 0);
+  EXPECT_EQ(CounterValue(metrics, "lander_trainer_env_rebuilds_total"),
+            static_cast<double>(result.recovery.rebuilds));
+  EXPECT_EQ(CounterValue(metrics, "lander_trainer_env_replayed_steps_total"),
+            static_cast<double>(result.recovery.replayed_steps));
+  ASSERT_EQ(result.history.episodes().size(), undisturbed.history.episodes().size());
+  for (size_t i = 0; i < result.history.episodes().size(); ++i) {
+    EXPECT_EQ(result.history.episodes()[i].episode_return,
+              undisturbed.history.episodes()[i].episode_return)
+        << "episode " << i;
   }
-  EXPECT_EQ(failures, static_cast<double>(result.env_failures));
+  ASSERT_EQ(result.history.updates().size(), 40u);
+  EXPECT_EQ(result.history.updates().back().stats.policy_loss,
+            undisturbed.history.updates().back().stats.policy_loss);
 }
 
 TEST_F(TrainerE2eTest, CliTrainsEvaluatesAndResumes) {
