@@ -150,6 +150,7 @@ done
 echo "chaos.sh: faults=$faults (kill -9: $kills, SIGTERM: $terms) in ${disturbed_seconds} s" \
   "(undisturbed run ${undisturbed_seconds} s)"
 echo "chaos.sh: env_rebuilds=$(summary disturbed env_rebuilds)" \
+  "(moves off a draining replica: $(summary disturbed env_rebuild_moves))" \
   "env_replayed_steps=$(summary disturbed env_replayed_steps)" \
   "env_rebuild_failures=$(summary disturbed env_rebuild_failures)" \
   "env_failures=$(summary disturbed env_failures) env_steps=$(summary disturbed env_steps)" \

@@ -191,6 +191,7 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
           << " solved_at_wall_seconds=" << result.solved_at_wall_seconds
           << " wall_seconds=" << result.wall_seconds << " mean100=" << result.mean100
           << " env_failures=" << result.env_failures << " env_rebuilds=" << result.recovery.rebuilds
+          << " env_rebuild_moves=" << result.recovery.moves
           << " env_rebuild_failures=" << result.recovery.failures
           << " env_replayed_steps=" << result.recovery.replayed_steps
           << " validation_env_steps=" << result.validation_env_steps;

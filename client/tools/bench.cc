@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "client/journal.h"
 #include "client/lander_client.h"
 #include "client/remote_vector_env.h"
 #include "client/session.h"
@@ -214,6 +215,23 @@ Status MeasurePhase(const std::vector<std::unique_ptr<Runner>>& runners, int bat
   return Status::Ok();
 }
 
+// GetSpec round trips on one session stream: the wire alone, no env and no physics.
+Status TimeSessionGetSpec(const BenchOptions& options,
+                          const std::shared_ptr<grpc::Channel>& channel, Percentiles* out) {
+  std::unique_ptr<Session> session = Session::Open(channel);
+  v1::SessionRequest request;
+  request.mutable_get_spec();
+  v1::SessionResponse response;
+  LANDER_RETURN_IF_ERROR(TimeCalls(
+      options,
+      [&] {
+        LANDER_RETURN_IF_ERROR(session->Send(request));
+        return session->Receive(&response);
+      },
+      out));
+  return session->Finish();
+}
+
 struct ThroughputRow {
   int sessions = 0;
   int batch = 0;
@@ -267,18 +285,7 @@ Status MeasureLatencies(const BenchOptions& options, const std::shared_ptr<grpc:
         options, [&] { return StepOnce(env.get(), &actions, &step); }, &out->in_process));
   }
   {
-    std::unique_ptr<Session> session = Session::Open(channel);
-    v1::SessionRequest request;
-    request.mutable_get_spec();
-    v1::SessionResponse response;
-    LANDER_RETURN_IF_ERROR(TimeCalls(
-        options,
-        [&] {
-          LANDER_RETURN_IF_ERROR(session->Send(request));
-          return session->Receive(&response);
-        },
-        &out->session_spec));
-    LANDER_RETURN_IF_ERROR(session->Finish());
+    LANDER_RETURN_IF_ERROR(TimeSessionGetSpec(options, channel, &out->session_spec));
     v1::Spec spec;
     LANDER_RETURN_IF_ERROR(TimeCalls(
         options, [&] { return client->GetSpec(&spec); }, &out->unary_spec));
@@ -452,37 +459,56 @@ Status MeasureJournalOverhead(const BenchOptions& options, int batch, double* of
   return Status::Ok();
 }
 
+// CPU time the client's journal adds to one step of a `batch`-env vector: RecordStep on a
+// reply of that shape (no episode starts, the common case), in microseconds.
+double JournalMicrosPerStep(const BenchOptions& options, int batch) {
+  const VectorEnvSpec spec = BenchSpec(options, batch);
+  VectorJournal journal(spec);
+  v1::StepRequest request;
+  v1::StepResponse reply;
+  for (int i = 0; i < batch; ++i) {
+    request.add_discrete_actions(i % kNumDiscreteActions);
+    request.add_continuous_actions(0.5f);
+    request.add_continuous_actions(-0.5f);
+    for (int k = 0; k < kObservationSize; ++k) reply.add_observations(0.25f * k);
+  }
+  // Every env begins an episode each max_episode_steps steps (54-byte starts, as the server's).
+  v1::ResetResponse reset;
+  reset.mutable_observations()->CopyFrom(reply.observations());
+  for (int i = 0; i < batch; ++i) {
+    v1::EpisodeStart* start = reset.add_episode_starts();
+    start->set_env_index(i);
+    start->set_state(std::string(54, 'x'));
+  }
+  constexpr int kCalls = 200000;
+  const Clock::time_point start = Clock::now();
+  for (int n = 0; n < kCalls; ++n) {
+    if (n % spec.options.max_episode_steps == 0) (void)journal.RecordReset(reset);
+    (void)journal.RecordStep(request, reply);
+  }
+  return SecondsSince(start) * 1e6 / kCalls;
+}
+
 // `bench --journal-overhead`: env steps/s with resume on vs off per batch, beside the RPC
 // floor (the most steps/s a blocking loop could reach if a step cost only the session round
 // trip of GetSpec, which touches no env).
 Status RunJournalOverhead(const BenchOptions& options,
                           const std::shared_ptr<grpc::Channel>& channel, std::ostream& out) {
   Percentiles rpc_floor;
-  {
-    std::unique_ptr<Session> session = Session::Open(channel);
-    v1::SessionRequest request;
-    request.mutable_get_spec();
-    v1::SessionResponse response;
-    LANDER_RETURN_IF_ERROR(TimeCalls(
-        options,
-        [&] {
-          LANDER_RETURN_IF_ERROR(session->Send(request));
-          return session->Receive(&response);
-        },
-        &rpc_floor));
-    LANDER_RETURN_IF_ERROR(session->Finish());
-  }
+  LANDER_RETURN_IF_ERROR(TimeSessionGetSpec(options, channel, &rpc_floor));
   out << "(r) journal overhead: env steps per second, 1 session, blocking steps, autoreset "
          "NEXT_STEP\n";
   out << "    batch   journal off    journal on   on/off   overhead   RPC floor (batch/GetSpec "
          "p50 "
-      << Fmt("%.1f", rpc_floor.p50) << " us)\n";
+      << Fmt("%.1f", rpc_floor.p50) << " us)  client journal us/step\n";
   for (int batch : options.batches) {
     double off = 0, on = 0;
     LANDER_RETURN_IF_ERROR(MeasureJournalOverhead(options, batch, &off, &on));
     char line[200];
-    std::snprintf(line, sizeof(line), "    %5d  %12.0f  %12.0f  %7.3f  %8.1f%%  %12.0f\n", batch,
-                  off, on, on / off, 100.0 * (1.0 - on / off), batch * 1e6 / rpc_floor.p50);
+    const double journal_us = JournalMicrosPerStep(options, batch);
+    std::snprintf(line, sizeof(line), "    %5d  %12.0f  %12.0f  %7.3f  %8.1f%%  %12.0f  %10.3f\n",
+                  batch, off, on, on / off, 100.0 * (1.0 - on / off), batch * 1e6 / rpc_floor.p50,
+                  journal_us);
     out << line << std::flush;
   }
   return Status::Ok();
