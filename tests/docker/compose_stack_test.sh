@@ -10,8 +10,9 @@
 #      it is refused UNAUTHENTICATED; in plaintext or trusting another CA it fails the handshake;
 #   3. the trainer's 4 session streams land on more than one replica (round-robin over
 #      dns:///server:50051);
-#   4. a replica holding sessions is stopped mid-run: the trainer re-makes its envs on the others
-#      and carries on (its documented behaviour, trainer/train.h);
+#   4. a replica holding sessions is stopped mid-run: the trainer's envs move to the others
+#      (resume: rebuilt from their journal, docs/reliability.md) without an env failure, and it
+#      carries on;
 #   5. the bounded run (2^20 env steps) ends by itself with exit 0 and leaves its
 #      checkpoint, CSV files and plot in the runs volume;
 #   6. Prometheus scraped the trainer's rewards, losses and counters and the replicas' step,
@@ -332,9 +333,9 @@ log "sessions per replica:$placement"
 log "ok: $streams sessions on $busy replicas"
 
 # ---- 4. a replica lost in the middle of the run ---------------------------------------------
-# trainer/ documents the behaviour: an UNAVAILABLE session drops the iteration, re-makes the
-# envs with backoff (for up to --retry-timeout) and carries on; round-robin then places the new
-# sessions on the replicas that are left.
+# docs/reliability.md documents the behaviour: the stopped replica drains, its replies say so,
+# and each of the trainer's envs there is rebuilt on a replica that is left (a move) before the
+# replica exits; no iteration is dropped (lander_trainer_env_failures_total stays 0).
 victim=""
 for c in $(containers_of server); do
   if [[ "$(sessions_of "$c")" -gt 0 ]]; then victim=$c; break; fi
@@ -342,13 +343,15 @@ done
 before="$(metric_of "$trainer_metrics" lander_trainer_updates_total)"
 log "stopping replica $(docker inspect -f '{{.Name}}' "$victim") (it holds sessions) at update $before"
 docker stop -t 5 "$victim" >/dev/null
-wait_until 120 "the trainer to notice the lost replica (lander_trainer_env_failures_total)" \
-  eval 'trainer_alive && trainer_metric_at_least lander_trainer_env_failures_total 1'
+wait_until 120 "the trainer to move its envs off the lost replica (lander_trainer_env_rebuilds_total)" \
+  eval 'trainer_alive && trainer_metric_at_least lander_trainer_env_rebuilds_total 1'
 wait_until 120 "the trainer to carry on (3 more updates) on the remaining replicas" \
   eval "trainer_alive && trainer_metric_at_least lander_trainer_updates_total $((before + 3))"
 wait_until 60 "the trainer's $streams training sessions, all on the remaining replicas" \
   training_sessions_only
-log "ok: trainer recovered, update $before -> $(metric_of "$trainer_metrics" lander_trainer_updates_total);" \
+failures="$(metric_of "$trainer_metrics" lander_trainer_env_failures_total)"
+[[ "$failures" == 0 ]] || die "the trainer re-made its envs ($failures env failures) instead of moving them"
+log "ok: trainer moved its envs, update $before -> $(metric_of "$trainer_metrics" lander_trainer_updates_total);" \
   "sessions now:$placement"
 
 # ---- 5. the bounded run ends by itself ----------------------------------------------
