@@ -165,15 +165,31 @@ def env_options(continuous, gravity, enable_wind, wind_power, turbulence_power,
     return options
 
 
+def _step_transport(requested: Optional[str], connection: conn.ConnectionOptions) -> str:
+    """The transport of steps: a session's vectors live on the replica its stream went to, and
+    round_robin sends each unary call to the next replica, so steps must ride the stream."""
+    if requested is None:
+        return "session" if connection.round_robin else "unary"
+    if requested not in STEP_TRANSPORTS:
+        raise ValueError(f"step_transport must be one of {STEP_TRANSPORTS}, got {requested!r}")
+    if requested == "unary" and connection.round_robin:
+        raise ValueError("step_transport='unary' cannot be used with round_robin=True: each "
+                         "unary Step would go to the next replica, which does not hold the "
+                         "vector (NOT_FOUND); use step_transport='session' or leave it unset")
+    return requested
+
+
 class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
     """`num_envs` LunarLander-v3 envs on lander-server at `address`.
 
     Env options are make()'s keyword arguments (None: Gymnasium's default). autoreset_mode:
     AutoresetMode.NEXT_STEP (default), SAME_STEP or DISABLED, or their names.
     render_mode="rgb_array" makes render() return frames. streams: server-side vectors
-    (Session streams) the envs are split over. step_transport: "unary" (default) sends steps
-    as unary Step calls on the session's vectors, made on the calling thread (gRPC Python's
-    fastest path: no hand-off between threads); "session" sends them on the stream. Either
+    (Session streams) the envs are split over. step_transport: "unary" sends steps as unary
+    Step calls on the session's vectors, made on the calling thread (gRPC Python's fastest
+    path: no hand-off between threads); "session" sends them on the stream. None (default):
+    "unary", or "session" with round_robin, whose unary calls would be spread over replicas
+    that do not hold the vectors (refused as a ValueError if asked for explicitly). Either
     way the vectors belong to their Session and die with it. step_timeout: the deadline of a
     unary step, seconds. Connection keywords: see ConnectionOptions, or pass
     `connection=ConnectionOptions(...)`.
@@ -186,7 +202,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
                  max_episode_steps: Optional[int] = None,
                  autoreset_mode: Any = spaces.AutoresetMode.NEXT_STEP,
                  render_mode: Optional[str] = None, streams: int = 1,
-                 step_transport: str = "unary", step_timeout: float = 60.0,
+                 step_transport: Optional[str] = None, step_timeout: float = 60.0,
                  resume: bool = True, resume_timeout: float = 30.0,
                  connection: Optional[conn.ConnectionOptions] = None,
                  **connection_options: Any) -> None:
@@ -202,15 +218,13 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode {render_mode!r} is not supported: use None or "
                              f"'rgb_array' (frames come from the server's Render RPC)")
-        if step_transport not in STEP_TRANSPORTS:
-            raise ValueError(f"step_transport must be one of {STEP_TRANSPORTS}, got "
-                             f"{step_transport!r}")
+        self.connection = connection or conn.ConnectionOptions(address, **connection_options)
+        step_transport = _step_transport(step_transport, self.connection)
         self.num_envs = int(num_envs)
         self.step_transport = step_transport
         self._step_timeout = step_timeout
         self._futures = None
         mode = spaces.autoreset_mode(autoreset_mode)
-        self.connection = connection or conn.ConnectionOptions(address, **connection_options)
         self.render_mode = render_mode
         self.metadata = {"autoreset_mode": mode, "render_modes": ["rgb_array"],
                          "render_fps": RENDER_FPS}

@@ -316,5 +316,30 @@ class NotCuredTest(unittest.TestCase):
             self.assertEqual(envs.stats.rebuilds, 0)
 
 
+class RoundRobinTest(unittest.TestCase):
+    """round_robin spreads calls over the replicas; a session's vectors live on one of them."""
+
+    def test_steps_ride_the_stream_and_match_a_single_server(self):
+        with lc.RemoteVectorEnv(4, address_list(REPLICAS), round_robin=True, streams=2,
+                                client_id="rr") as envs, \
+                lc.RemoteVectorEnv(4, REPLICAS[0].address, client_id="rr-twin") as twin:
+            self.assertEqual(envs.step_transport, "session")
+            rng = np.random.default_rng(3)
+            obs, _ = envs.reset(seed=11)
+            twin_obs, _ = twin.reset(seed=11)
+            np.testing.assert_array_equal(obs, twin_obs)
+            for _ in range(300):  # unary steps would meet NOT_FOUND on the other replica
+                actions = actions_for(envs, rng)
+                got, want = envs.step(actions), twin.step(actions)
+                for a, b in zip(got[:4], want[:4]):
+                    np.testing.assert_array_equal(a, b)
+
+    def test_unary_steps_with_round_robin_are_refused_at_once(self):
+        with self.assertRaises(ValueError) as raised:
+            lc.RemoteVectorEnv(2, address_list(REPLICAS), round_robin=True,
+                               step_transport="unary")
+        self.assertIn("step_transport='session'", str(raised.exception))
+
+
 if __name__ == "__main__":
     unittest.main()
