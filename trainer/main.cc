@@ -187,7 +187,7 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
           << " env_failures=" << result.env_failures
           << " validation_env_steps=" << result.validation_env_steps;
   if (const lander::trainer::ValidationRow* best = result.history.BestValidation()) {
-    summary << " best_validation=" << best->mean << " best_at_env_steps=" << best->env_steps;
+    summary << " best_validation=" << best->score() << " best_at_env_steps=" << best->env_steps;
   }
   if (!options.output_dir.empty()) {
     std::ofstream(std::filesystem::path(options.output_dir) / "summary.txt")
@@ -219,7 +219,7 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
   if (const lander::trainer::ValidationRow* best = result.history.BestValidation()) {
     std::snprintf(line, sizeof(line),
                   "Best validation: %.1f at %lld env steps (%zu validations, %lld env steps)",
-                  best->mean, static_cast<long long>(best->env_steps),
+                  best->score(), static_cast<long long>(best->env_steps),
                   result.history.validations().size(),
                   static_cast<long long>(result.validation_env_steps));
     std::cout << line << (result.best_path.empty() ? "" : "; policy: " + result.best_path)
@@ -279,6 +279,11 @@ int main(int argc, char** argv) {
                    "best in best.bin (default: fast 98304, fast --continuous 294912, article 0; "
                    "0 = stop at the solve)")
       ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
+  train
+      ->add_flag("--anneal-over-selection,!--no-anneal-over-selection",
+                 options.anneal_over_selection,
+                 "once solved, anneal the learning rate to 0 over the selection phase")
+      ->capture_default_str();
   train->add_option("--validate-every", options.validate_every, "updates between validations")
       ->check(lander::cli::Between(1, 1000000))
       ->capture_default_str();

@@ -428,6 +428,16 @@ double TrainingRun::BudgetFraction() const {
   if (max_steps_ > 0) {
     fraction = static_cast<double>(env_steps_) / static_cast<double>(max_steps_);
   }
+  if (o_.anneal_over_selection && result_->solved && o_.stop_when_solved && select_steps_ > 0 &&
+      max_steps_ > 0) {
+    // From where the budget's schedule stood at the solve down to 0 at the selection's end.
+    const double at_solve = std::min(
+        1.0, static_cast<double>(result_->solved_at_env_steps) / static_cast<double>(max_steps_));
+    const double done =
+        std::min(1.0, static_cast<double>(env_steps_ - result_->solved_at_env_steps) /
+                          static_cast<double>(select_steps_));
+    return at_solve + (1 - at_solve) * done;
+  }
   if (max_episodes_ > 0) {
     fraction = std::max(fraction, static_cast<double>(history_.episodes().size()) /
                                       static_cast<double>(max_episodes_));

@@ -71,6 +71,9 @@ struct TrainOptions {
   // the default of the preset and variant (SelectSteps); 0 = no validation, stop at the solve.
   // Without stop_when_solved, validation runs from the solve to the end of the budget.
   int64_t select_steps = -1;
+  // Once solved, anneal the learning rate (if annealed at all) from its value at the solve to 0
+  // at the end of the selection phase instead of the end of the budget (fast preset).
+  bool anneal_over_selection = false;
   int validate_every = 5;      // updates between validations
   int validate_episodes = 32;  // envs (one deterministic episode each) per validation
   // Sampled episodes (envs seeded validate_seed + kSampledValidationSeedOffset + i) per

@@ -444,6 +444,33 @@ TEST_F(TrainTest, SampledValidationIsScoredWithTheDeterministicOne) {
   }
 }
 
+// --anneal-over-selection: before the solve the budget's schedule, after it a schedule that
+// reaches 0 at the end of the selection phase. Solved at 500 env steps (update 2 of 256).
+TEST_F(TrainTest, AnnealOverSelectionEndsTheLearningRateWithTheSelection) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  TrainOptions o = Tiny();
+  o.max_env_steps = 10000;
+  o.select_steps = 1024;  // ends after update 6 (1536 >= 500 + 1024)
+  o.anneal_over_selection = true;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
+  ASSERT_EQ(r.solved_at_env_steps, 500);
+  const auto& u = r.history.updates();
+  ASSERT_EQ(u.size(), 6u);
+  const double lr = o.fast.learning_rate;
+  // Each update's rate is set from the env steps before it: update k starts at (k - 1) * 256.
+  EXPECT_NEAR(u[1].stats.learning_rate, lr * (1 - 256.0 / 10000), 1e-12);
+  for (int k = 3; k <= 6; ++k) {
+    const double done = ((k - 1) * 256.0 - 500) / 1024;
+    EXPECT_NEAR(u[k - 1].stats.learning_rate, lr * (1 - (0.05 + 0.95 * done)), 1e-12) << k;
+  }
+  o.anneal_over_selection = false;
+  TrainResult plain;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &plain).ok());
+  EXPECT_NEAR(plain.history.updates().back().stats.learning_rate, lr * (1 - 1280.0 / 10000), 1e-12);
+}
+
 // Makes envs from `inner` except vectors of `refused_size` envs, which fail with `code`.
 class RefusingFactory final : public EnvFactory {
  public:
