@@ -74,11 +74,14 @@ struct TrainOptions {
   // Once solved, anneal the learning rate (if annealed at all) from its value at the solve to 0
   // at the end of the selection phase instead of the end of the budget (fast preset).
   bool anneal_over_selection = false;
-  int validate_every = 5;      // updates between validations
+  // Every 10 updates 32 deterministic and 32 sampled episodes: about the env steps of the
+  // former 32 deterministic every 5, and picks sampled-robust policies more often; measured,
+  // see docs/trainer.md, "Towards an agent that lands every time".
+  int validate_every = 10;     // updates between validations
   int validate_episodes = 32;  // envs (one deterministic episode each) per validation
   // Sampled episodes (envs seeded validate_seed + kSampledValidationSeedOffset + i) per
   // validation, scored with the deterministic ones (ValidationRow::score); 0 = none.
-  int validate_sampled_episodes = 0;
+  int validate_sampled_episodes = 32;
   uint64_t validate_seed = 20000;
   // Checkpoint, CSVs and plot go here; empty writes nothing.
   std::string output_dir;

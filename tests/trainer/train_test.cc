@@ -366,6 +366,7 @@ TEST_F(TrainTest, SelectionTrainsOnAfterTheSolveValidatingAndKeepsTheBest) {
   o.select_steps = 700;  // ends in the first update past 500 + 700: the 5th
   o.validate_every = 2;
   o.validate_episodes = 3;
+  o.validate_sampled_episodes = 0;  // deterministic only (see the next test for sampled)
   TrainResult r;
   ASSERT_TRUE(Train(o, &generous, metrics.get(), nullptr, &r).ok());
   EXPECT_EQ(r.solved_at_env_steps, 500);
@@ -538,6 +539,7 @@ TEST_F(TrainTest, ResumeCarriesTheSolveAndTheValidationsOn) {
   o.select_steps = 300;  // stops after update 4 (1024 >= 800)
   o.validate_every = 1;
   o.validate_episodes = 2;
+  o.validate_sampled_episodes = 0;
   TrainResult a;
   ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &a).ok());
   ASSERT_EQ(a.env_steps, 4 * 256);
