@@ -69,9 +69,10 @@ TrainerMetrics::TrainerMetrics(const std::string& preset)
                       "1 once the mean of the last 100 returns "
                       "has reached the solve threshold");
   validation_return_ = MakeGauge(r, "lander_trainer_validation_return",
-                                 "Mean deterministic return of the last validation");
+                                 "Score of the last validation (deterministic mean, "
+                                 "averaged with the sampled mean when validation samples)");
   validation_best_ = MakeGauge(r, "lander_trainer_validation_return_best",
-                               "Best validation mean so far (the policy kept in best.bin)");
+                               "Best validation score so far (the policy kept in best.bin)");
   validations_ = MakeCounter(r, "lander_trainer_validations_total",
                              "Validations of the policy run during the selection phase");
 }
