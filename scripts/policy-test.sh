@@ -53,10 +53,9 @@ for mode in deterministic sampled; do
   summaries+=("$line")
 done
 
-# "Mean reward over N stochastic episodes: M +- S (min a, max b, K of N >= 200)" -> "M a K".
-read -r mean worst landed < <(sed -n \
-  's/^Mean reward over [0-9]* stochastic episodes: \([-0-9.]*\) +- [0-9.]* (min \([-0-9.]*\), max [-0-9.]*, \([0-9]*\) of [0-9]* >= 200)$/\1 \2 \3/p' \
-  <<<"${summaries[1]}")
+# The sampled mode's summary ("M a K": mean, worst episode, episodes >= 200).
+source "$(dirname "$0")/eval_summary.sh"
+read -r mean worst landed < <(eval_summary_fields <<<"${summaries[1]}")
 [[ -n "${landed:-}" ]] || { echo "policy-test.sh: no sampled summary from lander-train eval" >&2; exit 1; }
 if awk -v m="$mean" -v k="$landed" -v n="$episodes" -v bm="$bar_mean" -v bp="$bar_percent" \
   'BEGIN { exit !(m >= bm && 100 * k >= bp * n) }'; then

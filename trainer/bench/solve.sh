@@ -79,11 +79,8 @@ start_server() {
 
 field() { sed -n "s/.*\b$1=\([^ ]*\).*/\1/p" "$2"; }
 
-# Parses eval's summary line ("Mean reward over N <mode> episodes: M +- S (min a, max b, K of
-# N >= 200)") into "M a K".
-summary_fields() {
-  sed -n 's/^Mean reward over [0-9]* [a-z]* episodes: \([-0-9.]*\) +- [0-9.]* (min \([-0-9.]*\), max [-0-9.]*, \([0-9]*\) of [0-9]* >= 200)$/\1 \2 \3/p' "$1" | tail -1
-}
+# shellcheck source=../../scripts/eval_summary.sh
+source "$root/scripts/eval_summary.sh"
 
 # One seed of one variant: train, evaluate, and write the row's fields to $dir/row.txt.
 run_seed() {
@@ -122,8 +119,8 @@ run_seed() {
     wall=$(field wall_seconds "$s")
   fi
   best=$(field best_validation "$s")
-  read -r smean sworst slanded <<<"$(summary_fields "$dir/eval-sampled.log")"
-  read -r dmean _ _ <<<"$(summary_fields "$dir/eval-deterministic.log")"
+  read -r smean sworst slanded <<<"$(eval_summary_fields "$dir/eval-sampled.log")"
+  read -r dmean _ _ <<<"$(eval_summary_fields "$dir/eval-deterministic.log")"
   echo "$seed $solved $steps $wall $(field env_steps "$s") $(field wall_seconds "$s")" \
     "${best:--} $smean $slanded $sworst $dmean" >"$dir/row.txt"
 }
