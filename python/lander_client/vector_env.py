@@ -739,8 +739,8 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
         """Moves the parts whose server said it drains to another server (one attempt per
         listed address, so the draining one is skipped; on failure they stay and the move is
         tried again later)."""
-        if self._journal is None:
-            return
+        if self._journal is None or not any(part.draining for part in self._parts):
+            return  # the common case, checked on every step: no clock read
         now = time.monotonic()
         for index, part in enumerate(self._parts):
             if not part.draining or now < part.next_move or self._refused:
