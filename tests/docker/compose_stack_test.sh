@@ -10,16 +10,20 @@
 #      it is refused UNAUTHENTICATED; in plaintext or trusting another CA it fails the handshake;
 #   3. the trainer's 4 session streams land on more than one replica (round-robin over
 #      dns:///server:50051);
-#   4. a replica holding sessions is stopped mid-run: the trainer's envs move to the others
-#      (resume: rebuilt from their journal, docs/reliability.md) without an env failure, and it
-#      carries on;
-#   5. the bounded run (2^20 env steps) ends by itself with exit 0 and leaves its
+#   4. every replica is rolled mid-run, one by one, as docs/docker.md "Rolling the servers one
+#      by one" says (docker stop: SIGTERM, drain; docker start; healthy before the next): the
+#      trainer's envs move off each (resume: rebuilt from their journal, docs/reliability.md)
+#      without an env failure, and it carries on;
+#   5. the bounded run (2^19 env steps) ends by itself with exit 0 and leaves its
 #      checkpoint, CSV files and plot in the runs volume;
 #   6. Prometheus scraped the trainer's rewards, losses and counters and the replicas' step,
 #      episode and session metrics from their targets;
 #   7. the trainer's final mean return, pushed to the Pushgateway, is still in Prometheus (an
 #      instant query) after the trainer has exited, and equals the mean of the last 100 returns
-#      in its episodes.csv.
+#      in its episodes.csv;
+#   8. the roll lost no step: the same training run made again on the undisturbed stack gives
+#      byte-identical episodes.csv, updates.csv and validations.csv, and checkpoint.bin and
+#      best.bin hold the same networks and optimiser state (`lander-train compare`).
 # Everything is torn down on exit, failure and interruption included; on failure the stack's logs
 # are printed and kept in WORK_DIR.
 #
@@ -285,10 +289,10 @@ for c in $(containers_of server); do
 done
 
 # ---- a bounded training run over 4 session streams ---------------------------------------
-# 2^20 env steps (1024 PPO updates of 16 envs x 64 steps at the trainer's defaults): long enough
-# (under a minute on 2 cores) for Prometheus to scrape it several times and to lose a replica in
-# the middle.
-readonly train_steps=${LANDER_DOCKER_TEST_TRAIN_STEPS:-1048576}
+# 2^19 env steps (512 PPO updates of 16 envs x 64 steps at the trainer's defaults; about 80 s on
+# 2 cores): long enough for Prometheus to scrape it several times and to roll the three
+# replicas (about 10 s each) in the middle; step 8 trains it a second time.
+readonly train_steps=${LANDER_DOCKER_TEST_TRAIN_STEPS:-524288}
 readonly streams=4
 log "trainer: $train_steps env steps over $streams session streams to dns:///server:50051"
 # The budget, not the solve rule, ends the run: a trainer that solves early must not end the
@@ -339,26 +343,38 @@ log "sessions per replica:$placement"
   "round-robin over dns:///server:50051 should spread them"
 log "ok: $streams sessions on $busy replicas"
 
-# ---- 4. a replica lost in the middle of the run ---------------------------------------------
-# docs/reliability.md documents the behaviour: the stopped replica drains, its replies say so,
-# and each of the trainer's envs there is rebuilt on a replica that is left (a move) before the
-# replica exits; no iteration is dropped (lander_trainer_env_failures_total stays 0).
-victim=""
+# ---- 4. every replica rolled, one by one, in the middle of the run --------------------------
+# docs/docker.md's roll for the same image: each replica in turn gets SIGTERM (docker stop); it
+# drains, its replies say so, and each of the trainer's envs there is rebuilt on a replica that
+# is left (a move) before it exits; it is started again, and the next one is stopped only once
+# it is healthy. No iteration is dropped (lander_trainer_env_failures_total stays 0); step 8
+# shows that no step was lost either.
+trainer_metric() { local v; v="$(metric_of "$trainer_metrics" "$1")"; echo "${v:-0}"; }
+before="$(trainer_metric lander_trainer_updates_total)"
+moved=0
 for c in $(containers_of server); do
-  if [[ "$(sessions_of "$c")" -gt 0 ]]; then victim=$c; break; fi
+  name="$(docker inspect -f '{{.Name}}' "$c" | sed 's|^/||')"
+  held="$(sessions_of "$c")"
+  rebuilds="$(trainer_metric lander_trainer_env_rebuilds_total)"
+  updates="$(trainer_metric lander_trainer_updates_total)"
+  log "rolling $name (${held:-0} sessions) at update $updates"
+  timeout "$(clip 60)" docker stop -t 10 "$c" >/dev/null || die "docker stop $name failed"
+  if [[ "${held:-0}" -gt 0 ]]; then
+    wait_until 120 "the trainer to move its envs off $name (lander_trainer_env_rebuilds_total)" \
+      eval "trainer_alive && trainer_metric_at_least lander_trainer_env_rebuilds_total $((rebuilds + 1))"
+    moved=$((moved + 1))
+  fi
+  timeout "$(clip 60)" docker start "$c" >/dev/null || die "docker start $name failed"
+  wait_until 90 "$name to be back and healthy (3 healthy replicas)" all_servers_healthy 3
+  wait_until 120 "the trainer to carry on (2 more updates) after rolling $name" \
+    eval "trainer_alive && trainer_metric_at_least lander_trainer_updates_total $((updates + 2))"
 done
-before="$(metric_of "$trainer_metrics" lander_trainer_updates_total)"
-log "stopping replica $(docker inspect -f '{{.Name}}' "$victim") (it holds sessions) at update $before"
-docker stop -t 5 "$victim" >/dev/null
-wait_until 120 "the trainer to move its envs off the lost replica (lander_trainer_env_rebuilds_total)" \
-  eval 'trainer_alive && trainer_metric_at_least lander_trainer_env_rebuilds_total 1'
-wait_until 120 "the trainer to carry on (3 more updates) on the remaining replicas" \
-  eval "trainer_alive && trainer_metric_at_least lander_trainer_updates_total $((before + 3))"
-wait_until 60 "the trainer's $streams training sessions, all on the remaining replicas" \
-  training_sessions_only
+((moved >= 1)) || die "no rolled replica held one of the trainer's sessions"
+read -r _ _ placement <<<"$(spread 2>/dev/null)"
 failures="$(metric_of "$trainer_metrics" lander_trainer_env_failures_total)"
 [[ "$failures" == 0 ]] || die "the trainer re-made its envs ($failures env failures) instead of moving them"
-log "ok: trainer moved its envs, update $before -> $(metric_of "$trainer_metrics" lander_trainer_updates_total);" \
+log "ok: 3 replicas rolled; the trainer moved its envs $(trainer_metric lander_trainer_env_rebuilds_total)" \
+  "time(s) off $moved of them, update $before -> $(trainer_metric lander_trainer_updates_total);" \
   "sessions now:$placement"
 
 # ---- 5. the bounded run ends by itself ----------------------------------------------
@@ -413,5 +429,29 @@ wait_until 60 "the trainer's pulled series to go stale now that it has exited" p
 wait_until 60 "Prometheus to hold the final mean return ($final_mean, episodes.csv) from the Pushgateway" \
   pushed_is_final
 log "ok: after the trainer exited, $pushed = $(prom_value "$pushed") (episodes.csv: $final_mean)"
+
+# ---- 8. the roll lost no step ---------------------------------------------------------------
+# The same run (the trainer container's own arguments, another output folder, no metrics) made
+# again in a one-off container on the undisturbed stack: the replicas run the same build, and
+# the envs are deterministic, so a run that lost or repeated nothing is the same run.
+reference_args="$(docker inspect -f '{{json .Config.Cmd}}' "$trainer" | python3 -c 'import json, sys
+args = [a for a in json.load(sys.stdin)
+        if not a.startswith(("--output=", "--metrics=", "--pushgateway="))]
+print("\n".join(args + ["--output=/home/lander/runs/undisturbed", "--metrics=off"]))')" ||
+  die "cannot read the trainer container's arguments"
+mapfile -t reference_args <<<"$reference_args"
+log "the undisturbed run: lander-train ${reference_args[*]}"
+timeout "$(clip 600)" docker run --rm --network "$network" -v "${project}_pki:/etc/lander/pki:ro" \
+  -v "${project}_runs:/home/lander/runs" "lander-trainer:$tag" "${reference_args[@]}" \
+  >"$work/undisturbed.log" 2>&1 || { tail -n 20 "$work/undisturbed.log"; die "the undisturbed run failed"; }
+tail -n 2 "$work/undisturbed.log"
+same="$(docker run --rm -v "${project}_runs:/runs:ro" --entrypoint bash "lander-trainer:$tag" -c '
+  cd /runs && for f in episodes.csv updates.csv validations.csv; do
+    cmp compose/$f undisturbed/$f || exit 1; done
+  for f in checkpoint.bin best.bin; do lander-train compare compose/$f undisturbed/$f || exit 1; done
+  wc -l < compose/episodes.csv' 2>&1)" ||
+  die "the rolled run differs from the undisturbed one: $same"
+log "ok: the rolled run equals the undisturbed one: episodes.csv ($(tail -n 1 <<<"$same") lines)," \
+  "updates.csv, validations.csv byte-identical; checkpoint.bin and best.bin match"
 
 failed=0
