@@ -404,7 +404,7 @@ for m in episode_return episode_return_mean100 policy_loss entropy; do
   expect "max(max_over_time(abs(lander_trainer_$m$t)[1h:5s]))" 1e-9 "trainer $m"
 done
 expect "max(max_over_time(lander_trainer_value_loss$t[1h]))" 1e-9 "trainer value_loss"
-expect "max(max_over_time(lander_trainer_env_rebuilds_total$t[1h]))" 1 "trainer env rebuilds (the lost replica)"
+expect "max(max_over_time(lander_trainer_env_rebuilds_total$t[1h]))" 1 "trainer env rebuilds (the rolled replicas)"
 expect "sum(max_over_time(lander_env_steps_total$s[1h]))" "$((train_steps / 2))" "server env steps"
 expect "sum(max_over_time(lander_episodes_total$s[1h]))" 100 "server episodes"
 expect "count(max_over_time(lander_env_steps_total$s[1h]) > 0)" 2 "replicas that stepped envs"
