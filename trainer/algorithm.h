@@ -37,6 +37,8 @@ struct UpdateStats {
   double explained_variance = 0;
   double learning_rate = 0;
   double grad_norm = 0;  // before clipping
+  // The entropy coefficient of the update (in memory only: not in updates.csv or checkpoints).
+  double entropy_coef = 0;
 
   // Turns the per-step sums of the losses, entropy, KL, clip fraction and gradient norm into
   // means over `steps` optimiser steps (explained variance and learning rate are per update).
@@ -100,6 +102,9 @@ class Algorithm {
 
   // Share of the training budget used so far, in [0, 1] (drives learning-rate annealing).
   virtual void set_progress(double fraction) = 0;
+  // Share of the selection phase (after the solve) done so far, in [0, 1]; 0 before the solve
+  // (drives the fast preset's entropy schedule, PpoConfig::selection_entropy_coef).
+  virtual void set_selection_progress(double fraction) = 0;
 
   // Networks, optimiser moments, RNG and counters into / out of a checkpoint.
   virtual void Save(Checkpoint* checkpoint) = 0;

@@ -45,6 +45,7 @@ class ArticlePpo final : public Algorithm {
   // Runs one whole episode, then updates.
   Status Iterate(VectorEnv* env, IterationResult* out) override;
   void set_progress(double) override {}
+  void set_selection_progress(double) override {}
   void Save(Checkpoint* checkpoint) override;
   Status Restore(const Checkpoint& checkpoint) override;
 

@@ -49,6 +49,12 @@ Status ValidatePpoConfig(const PpoConfig& c) {
   if (!(c.gamma > 0 && c.gamma <= 1)) return bad("gamma must be in (0, 1]");
   if (!(c.gae_lambda >= 0 && c.gae_lambda <= 1)) return bad("GAE lambda must be in [0, 1]");
   if (!(c.clip > 0)) return bad("clip must be > 0");
+  if (!(c.entropy_coef >= 0 && c.entropy_coef <= 10)) {
+    return bad("entropy coefficient must be in [0, 10]");
+  }
+  if (!(c.selection_entropy_coef <= 10)) {
+    return bad("selection entropy coefficient must be at most 10 (< 0: off)");
+  }
   if (!(c.max_grad_norm > 0)) return bad("max grad norm must be > 0");
   if (!(c.adam_eps > 0)) return bad("Adam eps must be > 0");
   if (c.hidden.empty()) return bad("at least one hidden layer is needed");
@@ -195,6 +201,12 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
   return Status::Ok();
 }
 
+double FastPpo::EntropyCoef() const {
+  if (config_.selection_entropy_coef < 0) return config_.entropy_coef;
+  const double done = std::clamp(selection_progress_, 0.0, 1.0);
+  return config_.entropy_coef + (config_.selection_entropy_coef - config_.entropy_coef) * done;
+}
+
 UpdateStats FastPpo::Update() {
   UpdateStats stats;
   const Rollout& ro = rollout_;
@@ -216,7 +228,8 @@ UpdateStats FastPpo::Update() {
   } else {
     mb_discrete_.resize(m);
   }
-  g_entropy_.setConstant(1, m, static_cast<float>(-config_.entropy_coef / m));
+  stats.entropy_coef = EntropyCoef();
+  g_entropy_.setConstant(1, m, static_cast<float>(-stats.entropy_coef / m));
   std::iota(order_.begin(), order_.end(), 0);
 
   int count = 0;

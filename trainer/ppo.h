@@ -35,6 +35,10 @@ struct PpoConfig {
   double clip = 0.2;
   double value_coef = 0.5;
   double entropy_coef = 0.005;
+  // Once solved, the entropy coefficient anneals linearly from entropy_coef at the solve to
+  // this at the end of the selection phase (the trainer reports the phase's progress through
+  // set_selection_progress); < 0 keeps entropy_coef throughout.
+  double selection_entropy_coef = -1;
   double max_grad_norm = 0.5;
   double adam_eps = 1e-5;
   bool normalize_advantages = true;
@@ -52,12 +56,14 @@ struct PpoConfig {
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(PpoConfig, num_envs, rollout_steps, epochs,
                                                 minibatches, learning_rate, anneal_learning_rate,
                                                 gamma, gae_lambda, clip, value_coef, entropy_coef,
-                                                max_grad_norm, adam_eps, normalize_advantages,
-                                                normalize_rewards, normalize_observations, hidden,
-                                                activation, initial_log_std, squash)
+                                                selection_entropy_coef, max_grad_norm, adam_eps,
+                                                normalize_advantages, normalize_rewards,
+                                                normalize_observations, hidden, activation,
+                                                initial_log_std, squash)
 
 // The fast preset's defaults for the discrete lander (PpoConfig's initialisers) or the
-// continuous one (which differ where measurement said so; see docs/trainer.md, "The continuous lander").
+// continuous one (which differ where measurement said so; see docs/trainer.md, "The continuous
+// lander").
 PpoConfig FastPpoDefaults(bool continuous);
 
 // INVALID_ARGUMENT naming the first bad field.
@@ -75,6 +81,9 @@ class FastPpo final : public Algorithm {
   void Begin(const VectorStep& first) override;
   Status Iterate(VectorEnv* env, IterationResult* out) override;
   void set_progress(double fraction) override { progress_ = fraction; }
+  void set_selection_progress(double fraction) override { selection_progress_ = fraction; }
+  // The entropy coefficient the next update uses (see PpoConfig::selection_entropy_coef).
+  double EntropyCoef() const;
   void Save(Checkpoint* checkpoint) override;
   Status Restore(const Checkpoint& checkpoint) override;
 
@@ -94,6 +103,7 @@ class FastPpo final : public Algorithm {
   std::vector<nn::Parameter<float>*> params_;
   nn::Adam<float> adam_;
   double progress_ = 0;
+  double selection_progress_ = 0;
   int64_t updates_ = 0;
 
   Rollout rollout_;

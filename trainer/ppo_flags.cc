@@ -66,6 +66,10 @@ void FastPpoFlags::Add(CLI::App* app) {
   Bind(app, "--clip", &PpoConfig::clip, "PPO clip range")->check(cli::Between(1e-9, 10.0));
   Bind(app, "--ent-coef", &PpoConfig::entropy_coef, "entropy bonus")
       ->check(cli::Between(0.0, 10.0));
+  Bind(app, "--selection-ent-coef", &PpoConfig::selection_entropy_coef,
+       "once solved, anneal the entropy bonus linearly to this over the selection phase "
+       "(-1 = keep --ent-coef)")
+      ->check(cli::Between(-1.0, 10.0));
   Bind(app, "--vf-coef", &PpoConfig::value_coef, "value loss weight")
       ->check(cli::Between(0.0, 100.0));
   Bind(app, "--max-grad-norm", &PpoConfig::max_grad_norm, "global gradient-norm clip")

@@ -171,6 +171,9 @@ class TrainingRun {
   bool Finished() const;
   // The fraction of the budget spent, for the learning-rate schedule.
   double BudgetFraction() const;
+  // The fraction of the selection phase done (0 before the solve, or without a phase that
+  // ends at select_steps), for the entropy schedule; from counters a checkpoint carries.
+  double SelectionFraction() const;
 
   // Selection: from the solve on, validates at once, every validate_every updates and at the
   // very end. A failed validation costs the run its score, not its training.
@@ -302,6 +305,7 @@ Status TrainingRun::Run() {
       algorithm_->Begin(first_);
     }
     algorithm_->set_progress(BudgetFraction());
+    algorithm_->set_selection_progress(SelectionFraction());
     IterationResult r;
     double steps_per_second = 0;
     if (!Iterate(&r, &steps_per_second)) {
@@ -456,6 +460,12 @@ double TrainingRun::BudgetFraction() const {
                                       static_cast<double>(max_episodes_));
   }
   return fraction;
+}
+
+double TrainingRun::SelectionFraction() const {
+  if (!result_->solved || !o_.stop_when_solved || select_steps_ <= 0) return 0;
+  return std::min(1.0, static_cast<double>(env_steps_ - result_->solved_at_env_steps) /
+                           static_cast<double>(select_steps_));
 }
 
 void TrainingRun::MaybeValidate() {

@@ -34,7 +34,8 @@ TEST(FastPpoFlagsTest, TheVariantPicksTheDefaults) {
 TEST(FastPpoFlagsTest, EveryFlagGivenOverridesEitherVariant) {
   const std::string flags =
       "--envs 8 --lr 1e-3 --no-anneal-lr --rollout-steps 32 --epochs 3 --minibatches 4 "
-      "--gamma 0.99 --gae-lambda 0.9 --clip 0.3 --ent-coef 0.02 --vf-coef 0.7 "
+      "--gamma 0.99 --gae-lambda 0.9 --clip 0.3 --ent-coef 0.02 --selection-ent-coef 0.001 "
+      "--vf-coef 0.7 "
       "--max-grad-norm 0.9 --adam-eps 1e-7 --no-adv-norm --no-reward-norm --no-obs-norm "
       "--hidden 32,16 --activation tanh --init-log-std -0.3 --squash tanh";
   for (const std::string variant : {"", "--continuous "}) {
@@ -48,6 +49,7 @@ TEST(FastPpoFlagsTest, EveryFlagGivenOverridesEitherVariant) {
     EXPECT_EQ(c.minibatches, 4);
     EXPECT_EQ(c.gamma, 0.99);
     EXPECT_EQ(c.gae_lambda, 0.9);
+    EXPECT_EQ(c.selection_entropy_coef, 0.001);
     EXPECT_EQ(c.clip, 0.3);
     EXPECT_EQ(c.entropy_coef, 0.02);
     EXPECT_EQ(c.value_coef, 0.7);

@@ -472,6 +472,52 @@ TEST_F(TrainTest, AnnealOverSelectionEndsTheLearningRateWithTheSelection) {
   EXPECT_NEAR(plain.history.updates().back().stats.learning_rate, lr * (1 - 1280.0 / 10000), 1e-12);
 }
 
+// selection_entropy_coef: the budget's coefficient until the solve, then linearly to the
+// target at the end of the selection phase. Solved at 500 env steps (update 2 of 256).
+TEST_F(TrainTest, SelectionEntropyCoefAnnealsOverTheSelectionPhase) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  TrainOptions o = Tiny();
+  o.max_env_steps = 10000;
+  o.select_steps = 1024;  // ends after update 6 (1536 >= 500 + 1024)
+  o.fast.entropy_coef = 0.01;
+  o.fast.selection_entropy_coef = 0.002;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
+  ASSERT_EQ(r.solved_at_env_steps, 500);
+  const auto& u = r.history.updates();
+  ASSERT_EQ(u.size(), 6u);
+  EXPECT_DOUBLE_EQ(u[0].stats.entropy_coef, 0.01);
+  EXPECT_DOUBLE_EQ(u[1].stats.entropy_coef, 0.01);
+  // Each update's coefficient is set from the env steps before it: update k starts at
+  // (k - 1) * 256.
+  for (int k = 3; k <= 6; ++k) {
+    const double done = ((k - 1) * 256.0 - 500) / 1024;
+    EXPECT_NEAR(u[k - 1].stats.entropy_coef, 0.01 - 0.008 * done, 1e-12) << k;
+  }
+  // Off (< 0): the coefficient stays, and the learning rate is the budget's either way.
+  o.fast.selection_entropy_coef = -1;
+  TrainResult plain;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &plain).ok());
+  for (const auto& row : plain.history.updates()) EXPECT_DOUBLE_EQ(row.stats.entropy_coef, 0.01);
+  EXPECT_EQ(plain.history.updates().back().stats.learning_rate, u.back().stats.learning_rate);
+  // A resumed run carries the schedule: its setting travels in the checkpoint's settings.
+  TrainOptions first = o;
+  first.fast.selection_entropy_coef = 0.002;
+  first.output_dir = (dir_ / "entropy").string();
+  first.max_env_steps = 768;  // stops after update 3, in the selection phase
+  TrainResult part;
+  ASSERT_TRUE(Train(first, &generous, nullptr, nullptr, &part).ok());
+  TrainOptions rest = o;  // no selection entropy flag given: it comes from the checkpoint
+  rest.resume_from = part.checkpoint_path;
+  rest.output_dir = first.output_dir;
+  TrainResult resumed;
+  ASSERT_TRUE(Train(rest, &generous, nullptr, nullptr, &resumed).ok());
+  const auto& ru = resumed.history.updates();
+  ASSERT_EQ(ru.size(), 6u);
+  EXPECT_NEAR(ru.back().stats.entropy_coef, u.back().stats.entropy_coef, 1e-12);
+}
+
 // Makes envs from `inner` except vectors of `refused_size` envs, which fail with `code`.
 class RefusingFactory final : public EnvFactory {
  public:
