@@ -17,7 +17,14 @@ using nn::Mode;
 
 PpoConfig FastPpoDefaults(bool continuous) {
   PpoConfig c;
-  if (!continuous) return c;
+  if (!continuous) {
+    // The sampled policy of the discrete lander sharpens as the bonus anneals to 0 after the
+    // solve: the kept policy's sampled mean rose on 6 of 6 tuning seeds (docs/trainer.md,
+    // "Towards an agent that lands every time"). Not the initialiser, so checkpoints written
+    // before the setting existed keep the constant bonus they trained with.
+    c.selection_entropy_coef = 0;
+    return c;
+  }
   // A unit-std Gaussian over actions the server clips to [-1, 1] is mostly noise: training
   // returns then lag far behind the mean action's and never reach the solve rule. The
   // entropy bonus stays (without it a run can collapse its noise while hovering).
