@@ -361,8 +361,8 @@ TEST_F(TrainerE2eTest, MainJobEndsWithTheArticleTestAndASummaryPerMode) {
 }
 
 // The README's flow with every default: train against a fresh server until solved and through
-// the selection phase, then evaluate the kept policy. Seed 1 solves at 127,840 env steps; the
-// whole run takes about 15 s on 2 cores.
+// the selection phase, then evaluate the kept policy. Seed 1 solves at 122,592 env steps; the
+// whole run takes about 30 s on 2 cores.
 TEST_F(TrainerE2eTest, CliSolvesWithTheDefaultsAndKeepsAPolicyThatLands) {
   const fs::path run = dir_ / "run";
   {
