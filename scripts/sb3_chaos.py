@@ -90,24 +90,30 @@ def main():
     p.add_argument("--min-faults", type=int, default=10)
     args = p.parse_args()
     torch.set_num_threads(1)
+    # The undisturbed run first, on replicas of its own: a replica the chaos thread restarted
+    # dies with that thread (the test support's PR_SET_PDEATHSIG), so none is reused.
     replicas = [Replica(*FLAGS) for _ in range(3)]
     try:
-        target = address_list(replicas)
-        chaos = Chaos(replicas, seed=args.chaos_seed)
-        try:
-            model, rollouts, stats, wall = learn(target, args)
-        finally:
-            chaos.stop()
-        kinds = [kind.split(" (")[0] for kind, _ in chaos.faults]
-        print(f"sb3_chaos: learn() finished: {model.num_timesteps} timesteps in {wall:.1f} s; "
-              f"faults={len(chaos.faults)} (kill -9: {kinds.count('kill -9')}, SIGTERM: "
-              f"{kinds.count('SIGTERM')}); {stats}", flush=True)
-        calm_model, calm_rollouts, calm_stats, calm_wall = learn(target, args)
-        print(f"sb3_chaos: undisturbed run: {calm_model.num_timesteps} timesteps in "
-              f"{calm_wall:.1f} s; {calm_stats}", flush=True)
+        calm_model, calm_rollouts, calm_stats, calm_wall = learn(address_list(replicas), args)
     finally:
         for replica in replicas:
             replica.stop()
+    print(f"sb3_chaos: undisturbed run: {calm_model.num_timesteps} timesteps in "
+          f"{calm_wall:.1f} s; {calm_stats}", flush=True)
+    replicas = [Replica(*FLAGS) for _ in range(3)]
+    try:
+        chaos = Chaos(replicas, seed=args.chaos_seed)
+        try:
+            model, rollouts, stats, wall = learn(address_list(replicas), args)
+        finally:
+            chaos.stop()
+    finally:
+        for replica in replicas:
+            replica.stop()
+    kinds = [kind.split(" (")[0] for kind, _ in chaos.faults]
+    print(f"sb3_chaos: learn() finished under chaos: {model.num_timesteps} timesteps in "
+          f"{wall:.1f} s; faults={len(chaos.faults)} (kill -9: {kinds.count('kill -9')}, "
+          f"SIGTERM: {kinds.count('SIGTERM')}); {stats}", flush=True)
     diffs = compare((model, rollouts), (calm_model, calm_rollouts))
     for line in diffs[:20]:
         print("sb3_chaos: DIFFERENT:", line)
