@@ -19,9 +19,10 @@ PpoConfig FastPpoDefaults(bool continuous) {
   PpoConfig c;
   if (!continuous) {
     // The sampled policy of the discrete lander sharpens as the bonus anneals to 0 after the
-    // solve: the kept policy's sampled mean rose on 6 of 6 tuning seeds (docs/trainer.md,
-    // "Towards an agent that lands every time"). Not the initialiser, so checkpoints written
-    // before the setting existed keep the constant bonus they trained with.
+    // solve: the kept policy's sampled mean rose on 9 of 12 tuning seeds, though the held-out
+    // seeds 101-110 show no gain (docs/trainer.md, "Towards an agent that lands every time").
+    // Not the initialiser, so checkpoints written before the setting existed keep the
+    // constant bonus they trained with.
     c.selection_entropy_coef = 0;
     return c;
   }
