@@ -17,15 +17,14 @@ using nn::Mode;
 
 PpoConfig FastPpoDefaults(bool continuous) {
   PpoConfig c;
-  if (!continuous) {
-    // The sampled policy of the discrete lander sharpens as the bonus anneals to 0 after the
-    // solve: the kept policy's sampled mean rose on 9 of 12 tuning seeds, though the held-out
-    // seeds 101-110 show no gain (docs/trainer.md, "Towards an agent that lands every time").
-    // Not the initialiser, so checkpoints written before the setting existed keep the
-    // constant bonus they trained with.
-    c.selection_entropy_coef = 0;
-    return c;
-  }
+  // The sampled policy sharpens as the bonus anneals to 0 after the solve. Discrete: the kept
+  // policy's sampled mean rose on 9 of 12 tuning seeds, though the held-out seeds 101-110
+  // show no gain; continuous: the fewest landings of 100 sampled episodes on tuning seeds 1-6
+  // rose from 90 to 96 (docs/trainer.md, "Towards an agent that lands every time"). Not the
+  // initialiser, so checkpoints written before the setting existed keep the constant bonus
+  // they trained with.
+  c.selection_entropy_coef = 0;
+  if (!continuous) return c;
   // A unit-std Gaussian over actions the server clips to [-1, 1] is mostly noise: training
   // returns then lag far behind the mean action's and never reach the solve rule. The
   // entropy bonus stays (without it a run can collapse its noise while hovering).

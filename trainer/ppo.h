@@ -61,9 +61,9 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(PpoConfig, num_envs, rollout_ste
                                                 normalize_observations, hidden, activation,
                                                 initial_log_std, squash)
 
-// The fast preset's defaults for the discrete lander (PpoConfig's initialisers, but
-// selection_entropy_coef 0) or the continuous one (which differ where measurement said so;
-// see docs/trainer.md, "The continuous lander").
+// The fast preset's defaults: PpoConfig's initialisers but selection_entropy_coef 0, and for
+// the continuous lander more changes where measurement said so (docs/trainer.md, "The
+// continuous lander").
 PpoConfig FastPpoDefaults(bool continuous);
 
 // INVALID_ARGUMENT naming the first bad field.
