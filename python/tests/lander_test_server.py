@@ -5,7 +5,6 @@ tests/support/server_process.h runs one for the C++ tests.
 Environment: LANDER_SERVER_BINARY (the lander-server to run; ctest sets it).
 """
 
-import ctypes
 import os
 import re
 import select
@@ -20,9 +19,12 @@ import urllib.request
 READY = re.compile(r"lander-server listening grpc=(\S+) metrics=(\S+)")
 
 
-def _die_with_parent():
-    # PR_SET_PDEATHSIG = 1: a test that dies does not leave servers behind.
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)
+# A prefix for a child's argv: the child gets SIGKILL when the thread that started it ends, so
+# a test that dies leaves no servers behind. setpriv (util-linux, essential in Debian) sets
+# that and execs, so Popen needs no preexec_fn. With one, CPython forks instead of vforking,
+# and fork runs grpcio's fork handlers in a process whose gRPC threads are live, which can
+# abort it ("thd.h:148 assertion failed: state_ == FAILED") or hang it (issue 17's CI run).
+DIE_WITH_PARENT = ["setpriv", "--pdeathsig", "KILL", "--"]
 
 
 class ServerProcess:
@@ -31,14 +33,13 @@ class ServerProcess:
 
     def __init__(self, *args, startup_timeout=15.0, binary=None):
         binary = binary or os.environ["LANDER_SERVER_BINARY"]
-        argv = [binary]
+        argv = DIE_WITH_PARENT + [binary]
         if "--listen" not in args:
             argv += ["--listen", "127.0.0.1:0"]
         if "--metrics" not in args:
             argv += ["--metrics", "127.0.0.1:0"]
         argv += [str(a) for a in args]
-        self.process = subprocess.Popen(argv, stdout=subprocess.PIPE, text=True,
-                                        preexec_fn=_die_with_parent)
+        self.process = subprocess.Popen(argv, stdout=subprocess.PIPE, text=True)
         ready, _, _ = select.select([self.process.stdout], [], [], startup_timeout)
         line = self.process.stdout.readline().strip() if ready else ""
         match = READY.fullmatch(line)

@@ -24,7 +24,7 @@ import urllib.request
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..",
                                 "python", "tests"))
-from lander_test_server import ServerProcess, _die_with_parent  # noqa: E402
+from lander_test_server import DIE_WITH_PARENT, ServerProcess  # noqa: E402
 
 PANELS = ["trainer-return", "trainer-steps", "trainer-policy-loss", "trainer-value-loss",
           "trainer-entropy", "server-envs", "server-steps", "server-latency"]
@@ -85,10 +85,10 @@ scrape_configs:
     consoles = os.path.join(source, "docker", "prometheus", "consoles")
     log = open(os.path.join(work, "prometheus.log"), "w")
     process = subprocess.Popen(
-        ["prometheus", f"--config.file={config}", f"--storage.tsdb.path={work}/tsdb",
+        DIE_WITH_PARENT + ["prometheus", f"--config.file={config}", f"--storage.tsdb.path={work}/tsdb",
          "--web.listen-address=127.0.0.1:0", f"--web.console.templates={consoles}",
          f"--web.console.libraries={consoles}"],
-        stdout=log, stderr=subprocess.STDOUT, preexec_fn=_die_with_parent)
+        stdout=log, stderr=subprocess.STDOUT)
     return process, f"127.0.0.1:{listening_port(process.pid)}"
 
 
@@ -108,11 +108,10 @@ def train(trainer_binary, server, work, prometheus):
     """Trains (with a budget it will not reach) until Prometheus has scraped the trainer
     TRAINER_SCRAPES times with losses in, then stops it as Ctrl-C would."""
     process = subprocess.Popen(
-        [trainer_binary, "train", "--server", server.address, "--steps", "5000000",
+        DIE_WITH_PARENT + [trainer_binary, "train", "--server", server.address, "--steps", "5000000",
          "--no-stop-when-solved",
          "--metrics", "127.0.0.1:0", "--output", f"{work}/run"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-        preexec_fn=_die_with_parent)
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         for line in process.stderr:
             match = re.search(r"metrics http://(\S+)/metrics", line)
