@@ -21,9 +21,10 @@ READY = re.compile(r"lander-server listening grpc=(\S+) metrics=(\S+)")
 
 # A prefix for a child's argv: the child gets SIGKILL when the thread that started it ends, so
 # a test that dies leaves no servers behind. setpriv (util-linux, essential in Debian) sets
-# that and execs, so Popen needs no preexec_fn. With one, CPython forks instead of vforking,
-# and fork runs grpcio's fork handlers in a process whose gRPC threads are live, which can
-# abort it ("thd.h:148 assertion failed: state_ == FAILED") or hang it (issue 17's CI run).
+# that and execs, so Popen needs no preexec_fn. With one, CPython runs the at-fork hooks
+# around its fork, grpcio's among them, in a process whose gRPC threads are live, which can
+# abort it ("thd.h:148 assertion failed: state_ == FAILED") or hang it (seen in CI's ASan
+# stage).
 DIE_WITH_PARENT = ["setpriv", "--pdeathsig", "KILL", "--"]
 
 

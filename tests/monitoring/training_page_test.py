@@ -85,9 +85,10 @@ scrape_configs:
     consoles = os.path.join(source, "docker", "prometheus", "consoles")
     log = open(os.path.join(work, "prometheus.log"), "w")
     process = subprocess.Popen(
-        DIE_WITH_PARENT + ["prometheus", f"--config.file={config}", f"--storage.tsdb.path={work}/tsdb",
-         "--web.listen-address=127.0.0.1:0", f"--web.console.templates={consoles}",
-         f"--web.console.libraries={consoles}"],
+        DIE_WITH_PARENT + [
+            "prometheus", f"--config.file={config}", f"--storage.tsdb.path={work}/tsdb",
+            "--web.listen-address=127.0.0.1:0", f"--web.console.templates={consoles}",
+            f"--web.console.libraries={consoles}"],
         stdout=log, stderr=subprocess.STDOUT)
     return process, f"127.0.0.1:{listening_port(process.pid)}"
 
@@ -108,9 +109,9 @@ def train(trainer_binary, server, work, prometheus):
     """Trains (with a budget it will not reach) until Prometheus has scraped the trainer
     TRAINER_SCRAPES times with losses in, then stops it as Ctrl-C would."""
     process = subprocess.Popen(
-        DIE_WITH_PARENT + [trainer_binary, "train", "--server", server.address, "--steps", "5000000",
-         "--no-stop-when-solved",
-         "--metrics", "127.0.0.1:0", "--output", f"{work}/run"],
+        DIE_WITH_PARENT + [
+            trainer_binary, "train", "--server", server.address, "--steps", "5000000",
+            "--no-stop-when-solved", "--metrics", "127.0.0.1:0", "--output", f"{work}/run"],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         for line in process.stderr:
