@@ -19,6 +19,7 @@ import subprocess
 import sys
 import threading
 import time
+import urllib.error
 import urllib.parse
 import urllib.request
 
@@ -90,7 +91,20 @@ scrape_configs:
             "--web.listen-address=127.0.0.1:0", f"--web.console.templates={consoles}",
             f"--web.console.libraries={consoles}"],
         stdout=log, stderr=subprocess.STDOUT)
-    return process, f"127.0.0.1:{listening_port(process.pid)}"
+    address = f"127.0.0.1:{listening_port(process.pid)}"
+    # Prometheus listens before its storage is open and answers 503 until then.
+    wait_until("Prometheus is ready", lambda: ready(address), 60)
+    return process, address
+
+
+def ready(prometheus):
+    try:
+        with urllib.request.urlopen(f"http://{prometheus}/-/ready", timeout=5) as response:
+            return response.status == 200
+    except urllib.error.HTTPError as error:
+        if error.code == 503:
+            return False
+        raise
 
 
 def write_targets(path, address):
