@@ -297,7 +297,7 @@ int main(int argc, char** argv) {
   train
       ->add_option("--select-steps", options.select_steps,
                    "env steps trained after the solve, validating the policy and keeping the "
-                   "best in best.bin (default: fast 98304, fast --continuous 294912, article 0; "
+                   "best in best.bin (default: fast 294912, article 0; "
                    "0 = stop at the solve)")
       ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
   train

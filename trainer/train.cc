@@ -115,7 +115,7 @@ Status SettingsFromCheckpoint(const Checkpoint& checkpoint, TrainOptions* option
 int64_t SelectSteps(const TrainOptions& options) {
   if (options.select_steps >= 0) return options.select_steps;
   if (options.preset == kPresetArticle) return 0;
-  return options.env.continuous ? kFastSelectStepsContinuous : kFastSelectSteps;
+  return kFastSelectSteps;
 }
 
 namespace {

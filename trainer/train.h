@@ -8,8 +8,9 @@
 // spread over many updates) is good on average but uneven from one update to the next; its
 // deterministic return swings by +-25 between neighbouring updates. So once solved, the loop
 // keeps training for select_steps env steps and validates the policy every validate_every
-// updates (Validate: one deterministic episode on each of validate_episodes envs, the same
-// seeds every time); the best-validated policy is written to best.bin, which is what `eval`
+// updates (Validate: one deterministic episode on each of validate_episodes envs and one
+// sampled episode on each of validate_sampled_episodes more, the same seeds and sampling noise
+// every time); the best-validated policy is written to best.bin, which is what `eval`
 // should be given. checkpoint.bin is always the latest state (what --resume continues).
 // Validation episodes are not training steps: they are counted apart.
 //
@@ -43,12 +44,10 @@ inline constexpr char kPresetFast[] = "fast";
 inline constexpr char kPresetArticle[] = "article";
 inline constexpr char kCheckpointFileName[] = "checkpoint.bin";
 inline constexpr char kBestCheckpointFileName[] = "best.bin";
-// The fast preset's selection phase (96 updates of 16 x 64 steps); chosen by measurement, see
-// docs/trainer.md, "Selecting the policy".
-inline constexpr int64_t kFastSelectSteps = 98304;
-// The continuous lander's (288 updates): its validated policy still improves well past 96
-// updates after the solve; chosen by measurement, see docs/trainer-continuous.md.
-inline constexpr int64_t kFastSelectStepsContinuous = 294912;
+// The fast preset's selection phase, both variants (288 updates of 16 x 64 steps): policies
+// keep improving well past 96 updates after the solve, and the weakest seeds need the most;
+// measured, see docs/trainer.md, "Towards an agent that lands every time".
+inline constexpr int64_t kFastSelectSteps = 294912;
 
 // Sampled validation episodes play other landers than the deterministic ones.
 inline constexpr uint64_t kSampledValidationSeedOffset = 5000;
@@ -74,10 +73,11 @@ struct TrainOptions {
   // Once solved, anneal the learning rate (if annealed at all) from its value at the solve to 0
   // at the end of the selection phase instead of the end of the budget (fast preset).
   bool anneal_over_selection = false;
-  // Every 10 updates 32 deterministic and 32 sampled episodes: about the env steps of the
-  // former 32 deterministic every 5, and picks sampled-robust policies more often; measured,
-  // see docs/trainer.md, "Towards an agent that lands every time".
-  int validate_every = 10;     // updates between validations
+  // Every 20 updates 32 deterministic and 32 sampled episodes: validating twice as often
+  // picked no better policies (a 32-episode score is noisier than neighbouring policies
+  // differ) and cost a third of the run's wall-clock; measured, see docs/trainer.md,
+  // "Towards an agent that lands every time".
+  int validate_every = 20;     // updates between validations
   int validate_episodes = 32;  // envs (one deterministic episode each) per validation
   // Sampled episodes (envs seeded validate_seed + kSampledValidationSeedOffset + i) per
   // validation, scored with the deterministic ones (ValidationRow::score); 0 = none.
@@ -116,9 +116,8 @@ struct TrainResult {
   History history;
 };
 
-// The selection phase's length for `options`: select_steps if >= 0, else the default of the
-// preset and variant (fast: kFastSelectSteps, with env.continuous kFastSelectStepsContinuous;
-// article: 0, it stops where the article does).
+// The selection phase's length for `options`: select_steps if >= 0, else the preset's default
+// (fast: kFastSelectSteps, either variant; article: 0, it stops where the article does).
 int64_t SelectSteps(const TrainOptions& options);
 
 // INVALID_ARGUMENT for bad options. Env errors that cannot be retried, or that outlast the

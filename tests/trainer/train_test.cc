@@ -313,19 +313,17 @@ TEST_F(TrainTest, StopRequestSavesACheckpointAndReturnsInterrupted) {
   EXPECT_EQ(c.header["counters"]["updates"], 3);
 }
 
-// --select-steps unset (-1) takes the default of the preset and variant; any value given,
-// 0 included, overrides it for either variant.
-TEST(SelectStepsTest, DefaultFollowsTheVariantAndTheFlagOverridesIt) {
+// --select-steps unset (-1) takes the fast preset's default, the same for both variants; any
+// value given, 0 included, overrides it for either variant.
+TEST(SelectStepsTest, DefaultIsThePresetsAndTheFlagOverridesIt) {
   TrainOptions o;
   EXPECT_EQ(SelectSteps(o), kFastSelectSteps);
-  EXPECT_EQ(kFastSelectSteps, 98304);
+  EXPECT_EQ(kFastSelectSteps, 294912);
   o.env.continuous = true;
-  EXPECT_EQ(SelectSteps(o), kFastSelectStepsContinuous);
-  EXPECT_NE(kFastSelectStepsContinuous, kFastSelectSteps);
+  EXPECT_EQ(SelectSteps(o), kFastSelectSteps);
   for (const bool continuous : {false, true}) {
     o.env.continuous = continuous;
-    for (const int64_t given :
-         {int64_t{0}, int64_t{1000}, kFastSelectSteps, kFastSelectStepsContinuous}) {
+    for (const int64_t given : {int64_t{0}, int64_t{1000}, int64_t{98304}, kFastSelectSteps}) {
       o.select_steps = given;
       EXPECT_EQ(SelectSteps(o), given) << continuous << " " << given;
     }
