@@ -362,7 +362,7 @@ TEST_F(TrainerE2eTest, MainJobEndsWithTheArticleTestAndASummaryPerMode) {
 
 // The README's flow with every default: train against a fresh server until solved and through
 // the selection phase, then evaluate the kept policy. Seed 1 solves at 122,592 env steps; the
-// whole run takes about 30 s on 2 cores.
+// whole run (417,792 env steps) takes about 40 s on 2 cores.
 TEST_F(TrainerE2eTest, CliSolvesWithTheDefaultsAndKeepsAPolicyThatLands) {
   const fs::path run = dir_ / "run";
   {
