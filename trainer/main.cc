@@ -305,9 +305,10 @@ int main(int argc, char** argv) {
                  options.anneal_over_selection,
                  "once solved, anneal the learning rate to 0 over the selection phase")
       ->capture_default_str();
-  train->add_option("--validate-every", options.validate_every, "updates between validations")
-      ->check(lander::cli::Between(1, 1000000))
-      ->capture_default_str();
+  train
+      ->add_option("--validate-every", options.validate_every,
+                   "updates between validations (default: 20, --continuous 10)")
+      ->check(lander::cli::Between(1, 1000000));
   train
       ->add_option("--validate-episodes", options.validate_episodes,
                    "deterministic episodes (envs) per validation")

@@ -46,7 +46,7 @@ Status CheckOptions(const TrainOptions& o) {
         "preset for --continuous");
   }
   LANDER_RETURN_IF_ERROR(ValidateOptions(o.env));
-  if (o.validate_every < 1) return Status::InvalidArgument("--validate-every must be >= 1");
+  if (o.validate_every == 0) return Status::InvalidArgument("--validate-every must be >= 1");
   if (o.validate_episodes < 1 || o.validate_episodes > 1024) {
     return Status::InvalidArgument("--validate-episodes must be in [1, 1024]");
   }
@@ -116,6 +116,11 @@ int64_t SelectSteps(const TrainOptions& options) {
   if (options.select_steps >= 0) return options.select_steps;
   if (options.preset == kPresetArticle) return 0;
   return kFastSelectSteps;
+}
+
+int ValidateEvery(const TrainOptions& options) {
+  if (options.validate_every >= 1) return options.validate_every;
+  return options.env.continuous ? kValidateEveryContinuous : kValidateEvery;
 }
 
 namespace {
@@ -199,6 +204,7 @@ class TrainingRun {
   // The preset's defaults, resolved.
   bool article_ = false;
   int64_t max_steps_ = 0, max_episodes_ = 0, select_steps_ = 0;
+  int validate_every_ = 0;
   int log_every_ = 0;
 
   std::unique_ptr<Algorithm> algorithm_;
@@ -232,6 +238,7 @@ Status TrainingRun::Prepare() {
   max_episodes_ = o_.max_episodes >= 0 ? o_.max_episodes : (article_ ? 3000 : 0);
   log_every_ = o_.log_every >= 0 ? o_.log_every : (article_ ? 10 : 100);
   select_steps_ = SelectSteps(o_);
+  validate_every_ = ValidateEvery(o_);
 
   algorithm_ = MakeAlgorithm(o_);
   if (!o_.resume_from.empty()) LANDER_RETURN_IF_ERROR(RestoreFrom(resumed));
@@ -471,14 +478,14 @@ double TrainingRun::SelectionFraction() const {
 void TrainingRun::MaybeValidate() {
   if (select_steps_ <= 0 || !result_->solved || validation_off_) return;
   const int64_t last = last_validation_attempt_;
-  if (!(last < 0 || updates_ - last >= o_.validate_every || (Finished() && last != updates_))) {
+  if (!(last < 0 || updates_ - last >= validate_every_ || (Finished() && last != updates_))) {
     return;
   }
   last_validation_attempt_ = updates_;
   const Status v = ValidateAndKeepBest();
   if (!v.ok() && IsRetryable(v)) {
     spdlog::warn("validation at {} env steps skipped ({}); the next one is due in {} updates",
-                 env_steps_, v.ToString(), o_.validate_every);
+                 env_steps_, v.ToString(), validate_every_);
   } else if (!v.ok()) {
     validation_off_ = true;
     spdlog::error("validation failed ({}); training goes on without validating{}", v.ToString(),

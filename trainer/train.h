@@ -44,6 +44,13 @@ inline constexpr char kPresetFast[] = "fast";
 inline constexpr char kPresetArticle[] = "article";
 inline constexpr char kCheckpointFileName[] = "checkpoint.bin";
 inline constexpr char kBestCheckpointFileName[] = "best.bin";
+// Updates between validations, by default: for the discrete lander validating every 10
+// updates picked no better policies than every 20 (a 32-episode score is noisier than
+// neighbouring policies differ) at twice the validation cost, a third of the run's
+// wall-clock; the continuous lander's every-20 picks were worse on 2 seeds of 16, so it keeps
+// 10. Measured, see docs/trainer.md, "Towards an agent that lands every time".
+inline constexpr int kValidateEvery = 20;
+inline constexpr int kValidateEveryContinuous = 10;
 // The fast preset's selection phase, both variants (288 updates of 16 x 64 steps): policies
 // keep improving well past 96 updates after the solve, and the weakest seeds need the most;
 // measured, see docs/trainer.md, "Towards an agent that lands every time".
@@ -73,11 +80,8 @@ struct TrainOptions {
   // Once solved, anneal the learning rate (if annealed at all) from its value at the solve to 0
   // at the end of the selection phase instead of the end of the budget (fast preset).
   bool anneal_over_selection = false;
-  // Every 20 updates 32 deterministic and 32 sampled episodes: validating twice as often
-  // picked no better policies (a 32-episode score is noisier than neighbouring policies
-  // differ) and cost a third of the run's wall-clock; measured, see docs/trainer.md,
-  // "Towards an agent that lands every time".
-  int validate_every = 20;     // updates between validations
+  // Updates between validations; < 0 takes the variant's default (ValidateEvery).
+  int validate_every = -1;
   int validate_episodes = 32;  // envs (one deterministic episode each) per validation
   // Sampled episodes (envs seeded validate_seed + kSampledValidationSeedOffset + i) per
   // validation, scored with the deterministic ones (ValidationRow::score); 0 = none.
@@ -119,6 +123,9 @@ struct TrainResult {
 // The selection phase's length for `options`: select_steps if >= 0, else the preset's default
 // (fast: kFastSelectSteps, either variant; article: 0, it stops where the article does).
 int64_t SelectSteps(const TrainOptions& options);
+// Updates between validations for `options`: validate_every if >= 1, else the variant's
+// default (kValidateEvery, with env.continuous kValidateEveryContinuous).
+int ValidateEvery(const TrainOptions& options);
 
 // INVALID_ARGUMENT for bad options. Env errors that cannot be retried, or that outlast the
 // retry timeout, are returned after a checkpoint has been saved.

@@ -335,6 +335,29 @@ TEST(SelectStepsTest, DefaultIsThePresetsAndTheFlagOverridesIt) {
   EXPECT_EQ(SelectSteps(article), 500);
 }
 
+// --validate-every unset (-1) takes the variant's default; a value given overrides it for
+// either variant; 0 is refused.
+TEST(ValidateEveryTest, DefaultFollowsTheVariantAndTheFlagOverridesIt) {
+  TrainOptions o;
+  EXPECT_EQ(ValidateEvery(o), kValidateEvery);
+  EXPECT_EQ(kValidateEvery, 20);
+  o.env.continuous = true;
+  EXPECT_EQ(ValidateEvery(o), kValidateEveryContinuous);
+  EXPECT_EQ(kValidateEveryContinuous, 10);
+  for (const bool continuous : {false, true}) {
+    o.env.continuous = continuous;
+    for (const int given : {1, 7, 10, 20}) {
+      o.validate_every = given;
+      EXPECT_EQ(ValidateEvery(o), given) << continuous << " " << given;
+    }
+  }
+  o.validate_every = 0;
+  TrainResult r;
+  const Status s = Train(o, nullptr, nullptr, nullptr, &r);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << s.ToString();
+  EXPECT_NE(s.message().find("--validate-every"), std::string::npos) << s.ToString();
+}
+
 TEST_F(TrainTest, StopsWhenSolved) {
   // A scripted env that pays 250 per episode: solved as soon as 100 episodes are in.
   testing::ScriptedEnvFactory generous(
