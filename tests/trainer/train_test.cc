@@ -313,44 +313,32 @@ TEST_F(TrainTest, StopRequestSavesACheckpointAndReturnsInterrupted) {
   EXPECT_EQ(c.header["counters"]["updates"], 3);
 }
 
-// --select-steps unset (-1) takes the fast preset's default, the same for both variants; any
-// value given, 0 included, overrides it for either variant.
-TEST(SelectStepsTest, DefaultIsThePresetsAndTheFlagOverridesIt) {
+// --select-steps and --validate-every unset (-1) take the defaults of the preset and variant
+// (the same phase for both variants, validated less often for the discrete lander); a value
+// given, a 0 phase included, overrides them for either variant; 0 validate-every is refused.
+TEST(SelectionDefaultsTest, FollowThePresetAndVariantAndTheFlagsOverrideThem) {
   TrainOptions o;
-  EXPECT_EQ(SelectSteps(o), kFastSelectSteps);
   EXPECT_EQ(kFastSelectSteps, 294912);
-  o.env.continuous = true;
-  EXPECT_EQ(SelectSteps(o), kFastSelectSteps);
+  EXPECT_EQ(kValidateEvery, 20);
+  EXPECT_EQ(kValidateEveryContinuous, 10);
   for (const bool continuous : {false, true}) {
     o.env.continuous = continuous;
+    o.select_steps = -1;
+    o.validate_every = -1;
+    EXPECT_EQ(SelectSteps(o), kFastSelectSteps);
+    EXPECT_EQ(ValidateEvery(o), continuous ? kValidateEveryContinuous : kValidateEvery);
     for (const int64_t given : {int64_t{0}, int64_t{1000}, int64_t{98304}, kFastSelectSteps}) {
       o.select_steps = given;
       EXPECT_EQ(SelectSteps(o), given) << continuous << " " << given;
     }
+    o.validate_every = 7;
+    EXPECT_EQ(ValidateEvery(o), 7) << continuous;
   }
   TrainOptions article;
   article.preset = kPresetArticle;
   EXPECT_EQ(SelectSteps(article), 0);
   article.select_steps = 500;
   EXPECT_EQ(SelectSteps(article), 500);
-}
-
-// --validate-every unset (-1) takes the variant's default; a value given overrides it for
-// either variant; 0 is refused.
-TEST(ValidateEveryTest, DefaultFollowsTheVariantAndTheFlagOverridesIt) {
-  TrainOptions o;
-  EXPECT_EQ(ValidateEvery(o), kValidateEvery);
-  EXPECT_EQ(kValidateEvery, 20);
-  o.env.continuous = true;
-  EXPECT_EQ(ValidateEvery(o), kValidateEveryContinuous);
-  EXPECT_EQ(kValidateEveryContinuous, 10);
-  for (const bool continuous : {false, true}) {
-    o.env.continuous = continuous;
-    for (const int given : {1, 7, 10, 20}) {
-      o.validate_every = given;
-      EXPECT_EQ(ValidateEvery(o), given) << continuous << " " << given;
-    }
-  }
   o.validate_every = 0;
   TrainResult r;
   const Status s = Train(o, nullptr, nullptr, nullptr, &r);
