@@ -301,6 +301,12 @@ int main(int argc, char** argv) {
                    "0 = stop at the solve)")
       ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
   train
+      ->add_option("--select-until-score", options.select_until_score,
+                   "once --select-steps are done, go on training and validating until the best "
+                   "validation scores at least this, for at most as long again; 0 = off")
+      ->check(lander::cli::Between(0.0, 400.0))
+      ->capture_default_str();
+  train
       ->add_flag("--anneal-over-selection,!--no-anneal-over-selection",
                  options.anneal_over_selection,
                  "once solved, anneal the learning rate to 0 over the selection phase")

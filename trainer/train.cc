@@ -47,6 +47,9 @@ Status CheckOptions(const TrainOptions& o) {
   }
   LANDER_RETURN_IF_ERROR(ValidateOptions(o.env));
   if (o.validate_every == 0) return Status::InvalidArgument("--validate-every must be >= 1");
+  if (o.select_until_score != 0 && !(o.select_until_score >= 200 && o.select_until_score <= 400)) {
+    return Status::InvalidArgument("--select-until-score must be 0 (off) or in [200, 400]");
+  }
   if (o.validate_episodes < 1 || o.validate_episodes > 1024) {
     return Status::InvalidArgument("--validate-episodes must be in [1, 1024]");
   }
@@ -174,6 +177,11 @@ class TrainingRun {
   bool SolvedNow() const;
   // The budget, or the selection phase that follows the solve, is spent.
   bool Finished() const;
+  // The selection phase may end: no bar is set, or the best validation meets it (or
+  // validation is off, so nothing could meet it).
+  bool GoodEnoughToStop() const;
+  // Says once, when select_steps are done, that the phase goes on for the bar.
+  void AnnounceExtension();
   // The fraction of the budget spent, for the learning-rate schedule.
   double BudgetFraction() const;
   // The fraction of the selection phase done (0 before the solve, or without a phase that
@@ -224,6 +232,7 @@ class TrainingRun {
   // its schedule); -1: none yet.
   int64_t last_validation_attempt_ = -1;
   bool validation_off_ = false;  // after an error retrying cannot cure
+  bool extension_announced_ = false;
 };
 
 Status TrainingRun::Prepare() {
@@ -321,6 +330,7 @@ Status TrainingRun::Run() {
     }
     Record(r, steps_per_second);
     MaybeValidate();
+    AnnounceExtension();
     if (SecondsSince(last_progress_) >= o_.progress_every_seconds) {
       ProgressLine(steps_per_second);
       last_progress_ = Clock::now();
@@ -439,12 +449,39 @@ bool TrainingRun::SolvedNow() const {
 }
 
 bool TrainingRun::Finished() const {
-  if (o_.stop_when_solved && result_->solved &&
-      env_steps_ >= result_->solved_at_env_steps + select_steps_) {
-    return true;
+  if (o_.stop_when_solved && result_->solved) {
+    const int64_t selected = env_steps_ - result_->solved_at_env_steps;
+    if (selected >= select_steps_ && (GoodEnoughToStop() || selected >= 2 * select_steps_)) {
+      return true;
+    }
   }
   if (max_steps_ > 0 && env_steps_ >= max_steps_) return true;
   return max_episodes_ > 0 && static_cast<int64_t>(history_.episodes().size()) >= max_episodes_;
+}
+
+bool TrainingRun::GoodEnoughToStop() const {
+  // With anneal_over_selection the learning rate is 0 by then: training on would change nothing.
+  if (o_.select_until_score == 0 || select_steps_ <= 0 || validation_off_ ||
+      o_.anneal_over_selection) {
+    return true;
+  }
+  const ValidationRow* best = history_.BestValidation();
+  return best != nullptr && best->score() >= o_.select_until_score;
+}
+
+void TrainingRun::AnnounceExtension() {
+  if (extension_announced_ || !o_.stop_when_solved || !result_->solved ||
+      env_steps_ < result_->solved_at_env_steps + select_steps_ || GoodEnoughToStop()) {
+    return;
+  }
+  extension_announced_ = true;
+  const ValidationRow* best = history_.BestValidation();
+  char buf[200];
+  std::snprintf(buf, sizeof(buf),
+                "Selection phase extended: the best validation scored %.1f, under %.1f; training "
+                "on until one reaches it, for at most as long again",
+                best != nullptr ? best->score() : 0.0, o_.select_until_score);
+  out_ << buf << std::endl;
 }
 
 double TrainingRun::BudgetFraction() const {

@@ -56,6 +56,13 @@ inline constexpr int kValidateEveryContinuous = 10;
 // measured, see docs/trainer.md, "Towards an agent that lands every time".
 inline constexpr int64_t kFastSelectSteps = 294912;
 
+// The validation score the selection phase goes on for past select_steps (see
+// TrainOptions::select_until_score): under it the kept policy is a weak lander by the
+// trainer's own measure. Every tuning seed's best validation reached it within the phase, so
+// it only lengthens runs whose policy has not recovered from a collapse; see docs/trainer.md,
+// "Towards an agent that lands every time".
+inline constexpr double kSelectUntilScore = 260;
+
 // Sampled validation episodes play other landers than the deterministic ones.
 inline constexpr uint64_t kSampledValidationSeedOffset = 5000;
 
@@ -77,6 +84,11 @@ struct TrainOptions {
   // the default of the preset and variant (SelectSteps); 0 = no validation, stop at the solve.
   // Without stop_when_solved, validation runs from the solve to the end of the budget.
   int64_t select_steps = -1;
+  // Once select_steps are done, the phase goes on (validating on schedule) until the best
+  // validation's score is at least this, for at most select_steps more (and within the
+  // budget); 0 = stop at select_steps. Otherwise in [200, 400]: a bar under the solve rule's
+  // 200 means nothing.
+  double select_until_score = kSelectUntilScore;
   // Once solved, anneal the learning rate (if annealed at all) from its value at the solve to 0
   // at the end of the selection phase instead of the end of the budget (fast preset).
   bool anneal_over_selection = false;

@@ -46,6 +46,8 @@ class TrainTest : public ::testing::Test {
     o.fast.hidden = {32, 32};
     o.seed = 5;
     o.max_env_steps = 6 * 256;
+    // Scripted envs pay the same whatever the policy; the selection bar has tests of its own.
+    o.select_until_score = 0;
     o.log_every = 0;
     o.progress_every_seconds = 1000;
     o.plot = false;
@@ -418,6 +420,58 @@ TEST_F(TrainTest, SelectionTrainsOnAfterTheSolveValidatingAndKeepsTheBest) {
   EXPECT_EQ(FindSample(body, "lander_trainer_validations_total"), 3);
   EXPECT_EQ(FindSample(body, "lander_trainer_validation_return"), 250);
   EXPECT_EQ(FindSample(body, "lander_trainer_validation_return_best"), 250);
+}
+
+// The selection bar: every validation of the generous env scores 250. Under a bar of 260 the
+// phase goes on past select_steps, validating on schedule, for at most select_steps more, and
+// says so once; a bar of 250 is met by the first validation, so the run ends where it would
+// without a bar.
+TEST_F(TrainTest, SelectionGoesOnUnderTheBarForAtMostAsLongAgain) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  TrainOptions o = Tiny("run");
+  o.max_env_steps = 0;
+  o.select_steps = 700;  // updates 3..5; as long again ends in update 8 (500 + 1400 <= 2048)
+  o.validate_every = 2;
+  o.validate_episodes = 3;
+  o.validate_sampled_episodes = 0;
+  o.select_until_score = 260;
+  std::ostringstream out;
+  o.out = &out;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
+  EXPECT_EQ(r.solved_at_env_steps, 500);
+  EXPECT_EQ(r.env_steps, 8 * 256);
+  const auto& v = r.history.validations();
+  ASSERT_EQ(v.size(), 4u);  // updates 2, 4, 6, 8 on schedule; 8 is also the end
+  EXPECT_EQ(v.back().updates, 8);
+  const std::string text = out.str();
+  const std::string said =
+      "Selection phase extended: the best validation scored 250.0, under 260.0";
+  ASSERT_NE(text.find(said), std::string::npos) << text;
+  EXPECT_EQ(text.find(said), text.rfind(said)) << text;
+
+  o.select_until_score = 250;
+  o.output_dir = (dir_ / "met").string();
+  std::ostringstream quiet;
+  o.out = &quiet;
+  TrainResult met;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &met).ok());
+  EXPECT_EQ(met.env_steps, 5 * 256);
+  EXPECT_EQ(quiet.str().find("Selection phase extended"), std::string::npos) << quiet.str();
+}
+
+TEST_F(TrainTest, SelectionBarOutsideItsRangeIsRefused) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  for (const double bar : {150.0, 199.9, 400.1, -5.0}) {
+    TrainOptions o = Tiny("run");
+    o.select_until_score = bar;
+    TrainResult r;
+    const Status s = Train(o, &generous, nullptr, nullptr, &r);
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << bar;
+    EXPECT_NE(s.message().find("--select-until-score"), std::string::npos) << s.ToString();
+  }
 }
 
 // Sampled validation episodes: counted apart, scored with the deterministic ones, and the
