@@ -304,7 +304,7 @@ int main(int argc, char** argv) {
       ->add_option("--select-until-score", options.select_until_score,
                    "once --select-steps are done, go on training and validating until the best "
                    "validation scores at least this, for at most as long again; 0 = off")
-      ->check(lander::cli::Between(0.0, 400.0))
+      ->check(lander::cli::Between(0.0, 0.0) | lander::cli::Between(200.0, 400.0))
       ->capture_default_str();
   train
       ->add_flag("--anneal-over-selection,!--no-anneal-over-selection",
