@@ -235,6 +235,22 @@ TEST_F(TrainerE2eTest, WithResumeARestartedServerIsInvisibleToTraining) {
             undisturbed.history.updates().back().stats.policy_loss);
 }
 
+// Bad flags exit 2 whether the parser refuses them (a value out of range, an unknown flag) or
+// the trainer does after parsing, as docs/trainer.md's exit codes say; --help exits 0.
+TEST_F(TrainerE2eTest, FlagsTheParserRefusesExit2) {
+  const std::vector<std::vector<std::string>> refused = {{"train", "--select-until-score", "150"},
+                                                         {"train", "--no-such-flag"},
+                                                         {"eval"},
+                                                         {"train", "--envs", "0"}};
+  for (const auto& args : refused) {
+    Child child(Cli(args), dir_ / "refused.out");
+    EXPECT_EQ(child.Wait(), 2) << args.back();
+  }
+  Child help(Cli({"train", "--help"}), dir_ / "help.out");
+  EXPECT_EQ(help.Wait(), 0);
+  EXPECT_NE(ReadFile(dir_ / "help.out").find("--select-until-score"), std::string::npos);
+}
+
 TEST_F(TrainerE2eTest, CliTrainsEvaluatesAndResumes) {
   const fs::path run = dir_ / "run";
   const std::vector<std::string> common = {"--server",         server_->grpc_address(),
