@@ -177,6 +177,9 @@ class TrainingRun {
   bool SolvedNow() const;
   // The budget, or the selection phase that follows the solve, is spent.
   bool Finished() const;
+  // Env steps trained since the solve, or -1 without a solve that ends a phase (not solved
+  // yet, or stop_when_solved off).
+  int64_t StepsSinceSolve() const;
   // The selection phase may end: no bar is set, or the best validation meets it (or
   // validation is off, so nothing could meet it).
   bool GoodEnoughToStop() const;
@@ -449,14 +452,17 @@ bool TrainingRun::SolvedNow() const {
 }
 
 bool TrainingRun::Finished() const {
-  if (o_.stop_when_solved && result_->solved) {
-    const int64_t selected = env_steps_ - result_->solved_at_env_steps;
-    if (selected >= select_steps_ && (GoodEnoughToStop() || selected >= 2 * select_steps_)) {
-      return true;
-    }
+  const int64_t selected = StepsSinceSolve();
+  if (selected >= select_steps_ && (GoodEnoughToStop() || selected >= 2 * select_steps_)) {
+    return true;
   }
   if (max_steps_ > 0 && env_steps_ >= max_steps_) return true;
   return max_episodes_ > 0 && static_cast<int64_t>(history_.episodes().size()) >= max_episodes_;
+}
+
+int64_t TrainingRun::StepsSinceSolve() const {
+  if (!o_.stop_when_solved || !result_->solved) return -1;
+  return env_steps_ - result_->solved_at_env_steps;
 }
 
 bool TrainingRun::GoodEnoughToStop() const {
@@ -470,10 +476,7 @@ bool TrainingRun::GoodEnoughToStop() const {
 }
 
 void TrainingRun::AnnounceExtension() {
-  if (extension_announced_ || !o_.stop_when_solved || !result_->solved ||
-      env_steps_ < result_->solved_at_env_steps + select_steps_ || GoodEnoughToStop()) {
-    return;
-  }
+  if (extension_announced_ || StepsSinceSolve() < select_steps_ || GoodEnoughToStop()) return;
   extension_announced_ = true;
   const ValidationRow* best = history_.BestValidation();
   char buf[200];
@@ -507,9 +510,9 @@ double TrainingRun::BudgetFraction() const {
 }
 
 double TrainingRun::SelectionFraction() const {
-  if (!result_->solved || !o_.stop_when_solved || select_steps_ <= 0) return 0;
-  return std::min(1.0, static_cast<double>(env_steps_ - result_->solved_at_env_steps) /
-                           static_cast<double>(select_steps_));
+  const int64_t since = StepsSinceSolve();
+  if (since < 0 || select_steps_ <= 0) return 0;
+  return std::min(1.0, static_cast<double>(since) / static_cast<double>(select_steps_));
 }
 
 void TrainingRun::MaybeValidate() {
