@@ -102,8 +102,10 @@ class Algorithm {
 
   // Share of the training budget used so far, in [0, 1] (drives learning-rate annealing).
   virtual void set_progress(double fraction) = 0;
-  // Share of the selection phase (after the solve) done so far, in [0, 1]; 0 before the solve
-  // (drives the fast preset's entropy schedule, PpoConfig::selection_entropy_coef).
+  // Share of the selection phase (after the solve) done so far, in [0, 1]; < 0 outside the
+  // phase: before the solve, or in a run without one (drives the fast preset's entropy
+  // schedule and rollout length, PpoConfig::selection_entropy_coef and
+  // selection_rollout_steps).
   virtual void set_selection_progress(double fraction) = 0;
 
   // Networks, optimiser moments, RNG and counters into / out of a checkpoint.

@@ -313,7 +313,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   train
       ->add_option("--validate-every", options.validate_every,
-                   "updates between validations (default: 20, --continuous 10)")
+                   "updates between validations (default: 10, --continuous 3)")
       ->check(lander::cli::Between(1, 1000000));
   train
       ->add_option("--validate-episodes", options.validate_episodes,

@@ -24,6 +24,13 @@ PpoConfig FastPpoDefaults(bool continuous) {
   // initialiser, so checkpoints written before the setting existed keep the constant bonus
   // they trained with.
   c.selection_entropy_coef = 0;
+  // Once solved, updates of 2x (discrete) or 4x (continuous) the samples, each minibatch as
+  // many times larger: the kept policy lands more often and its weakest seeds improve most
+  // (discrete tuning seeds 1-20: 14 -> 18 of 20 at >= 95 of 100 sampled landings, the lowest
+  // sampled mean 247.0 -> 262.9; docs/trainer.md, "Towards an agent that lands every time").
+  // Not the initialiser, for the same reason as above.
+  c.selection_rollout_steps =
+      continuous ? kSelectionRolloutStepsContinuous : kSelectionRolloutSteps;
   if (!continuous) return c;
   // A unit-std Gaussian over actions the server clips to [-1, 1] is mostly noise: training
   // returns then lag far behind the mean action's and never reach the solve rule. The
@@ -31,6 +38,28 @@ PpoConfig FastPpoDefaults(bool continuous) {
   c.initial_log_std = -1.0;
   return c;
 }
+
+namespace {
+
+// What is wrong with c.selection_rollout_steps, or "" (c's minibatches already checked).
+std::string SelectionRolloutProblem(const PpoConfig& c) {
+  if (c.selection_rollout_steps == 0) return "";
+  if (c.selection_rollout_steps < 1 || c.selection_rollout_steps > 100000) {
+    return "selection rollout steps must be 0 (= rollout steps) or in 1..100000";
+  }
+  if (int64_t{c.num_envs} * c.selection_rollout_steps > 10000000) {
+    return "envs x selection rollout steps must be at most 10000000";
+  }
+  if ((c.num_envs * c.selection_rollout_steps) % c.minibatches != 0) {
+    return "envs x selection rollout steps (" +
+           std::to_string(c.num_envs * c.selection_rollout_steps) +
+           ") must be a multiple of the number of minibatches (" + std::to_string(c.minibatches) +
+           ")";
+  }
+  return "";
+}
+
+}  // namespace
 
 Status ValidatePpoConfig(const PpoConfig& c) {
   auto bad = [](const std::string& what) {
@@ -51,6 +80,9 @@ Status ValidatePpoConfig(const PpoConfig& c) {
     return bad("envs x rollout steps (" + std::to_string(c.num_envs * c.rollout_steps) +
                ") must be a multiple of the number of minibatches (" +
                std::to_string(c.minibatches) + ")");
+  }
+  if (const std::string problem = SelectionRolloutProblem(c); !problem.empty()) {
+    return bad(problem);
   }
   if (!(c.learning_rate > 0)) return bad("learning rate must be > 0");
   if (!(c.gamma > 0 && c.gamma <= 1)) return bad("gamma must be in (0, 1]");
@@ -143,8 +175,13 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
         "fast preset needs SAME_STEP autoreset (final observations bootstrap truncations)");
   }
   const int n = config_.num_envs;
+  const int steps = RolloutSteps();
+  if (rollout_.steps != steps) {
+    rollout_.Resize(steps, n, agent_.continuous() ? agent_.spec().action_size : 0);
+    order_.resize(rollout_.size());
+  }
   const bool normalize = agent_.spec().normalize_observations;
-  for (int t = 0; t < config_.rollout_steps; ++t) {
+  for (int t = 0; t < steps; ++t) {
     if (normalize) agent_.observation_filter().Update(raw_obs_);
     agent_.PrepareObservations(raw_obs_, &current_obs_);
     agent_.Act(current_obs_, Mode::kEval, /*deterministic=*/false, /*with_value=*/true, &rng_,
@@ -202,10 +239,14 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
   agent_.PrepareObservations(raw_obs_, &current_obs_);
   agent_.Value(current_obs_, Mode::kEval, &rng_, &last_values_);
   Rollout& ro = rollout_;
-  ComputeGae(config_.rollout_steps, n, config_.gamma, config_.gae_lambda, ro.rewards, ro.values,
-             ro.episode_end, std::span<const float>(last_values_.data(), n), ro.advantages,
-             ro.returns);
+  ComputeGae(steps, n, config_.gamma, config_.gae_lambda, ro.rewards, ro.values, ro.episode_end,
+             std::span<const float>(last_values_.data(), n), ro.advantages, ro.returns);
   return Status::Ok();
+}
+
+int FastPpo::RolloutSteps() const {
+  const bool selecting = selection_progress_ >= 0 && config_.selection_rollout_steps > 0;
+  return selecting ? config_.selection_rollout_steps : config_.rollout_steps;
 }
 
 double FastPpo::EntropyCoef() const {

@@ -26,6 +26,9 @@ namespace lander::trainer {
 struct PpoConfig {
   int num_envs = 16;
   int rollout_steps = 64;  // per env and iteration
+  // Per env and iteration during the selection phase (after the solve); 0 = rollout_steps.
+  // The minibatch count stays, so minibatches grow with it.
+  int selection_rollout_steps = 0;
   int epochs = 10;
   int minibatches = 8;  // num_envs * rollout_steps must be a multiple
   double learning_rate = 3e-4;
@@ -53,15 +56,18 @@ struct PpoConfig {
   std::string squash = "clip";      // continuous actions: clip or tanh (see ActionSquash)
 };
 
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(PpoConfig, num_envs, rollout_steps, epochs,
-                                                minibatches, learning_rate, anneal_learning_rate,
-                                                gamma, gae_lambda, clip, value_coef, entropy_coef,
-                                                selection_entropy_coef, max_grad_norm, adam_eps,
-                                                normalize_advantages, normalize_rewards,
-                                                normalize_observations, hidden, activation,
-                                                initial_log_std, squash)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(
+    PpoConfig, num_envs, rollout_steps, selection_rollout_steps, epochs, minibatches, learning_rate,
+    anneal_learning_rate, gamma, gae_lambda, clip, value_coef, entropy_coef, selection_entropy_coef,
+    max_grad_norm, adam_eps, normalize_advantages, normalize_rewards, normalize_observations,
+    hidden, activation, initial_log_std, squash)
 
-// The fast preset's defaults: PpoConfig's initialisers but selection_entropy_coef 0, and for
+// The fast preset's rollouts once solved (PpoConfig::selection_rollout_steps), per variant.
+inline constexpr int kSelectionRolloutSteps = 128;
+inline constexpr int kSelectionRolloutStepsContinuous = 256;
+
+// The fast preset's defaults: PpoConfig's initialisers but selection_entropy_coef 0 and
+// selection_rollout_steps per variant, and for
 // the continuous lander more changes where measurement said so (docs/trainer.md, "The
 // continuous lander").
 PpoConfig FastPpoDefaults(bool continuous);
@@ -84,6 +90,8 @@ class FastPpo final : public Algorithm {
   void set_selection_progress(double fraction) override { selection_progress_ = fraction; }
   // The entropy coefficient the next update uses (see PpoConfig::selection_entropy_coef).
   double EntropyCoef() const;
+  // Steps per env the next rollout collects (see PpoConfig::selection_rollout_steps).
+  int RolloutSteps() const;
   void Save(Checkpoint* checkpoint) override;
   Status Restore(const Checkpoint& checkpoint) override;
 
@@ -103,7 +111,7 @@ class FastPpo final : public Algorithm {
   std::vector<nn::Parameter<float>*> params_;
   nn::Adam<float> adam_;
   double progress_ = 0;
-  double selection_progress_ = 0;
+  double selection_progress_ = -1;
   int64_t updates_ = 0;
 
   Rollout rollout_;

@@ -57,6 +57,9 @@ void FastPpoFlags::Add(CLI::App* app) {
        "anneal the learning rate linearly to 0 over the budget");
   Bind(app, "--rollout-steps", &PpoConfig::rollout_steps, "steps per env per update")
       ->check(cli::Between(1, 100000));
+  Bind(app, "--selection-rollout-steps", &PpoConfig::selection_rollout_steps,
+       "steps per env per update once solved (0 = --rollout-steps)")
+      ->check(cli::Between(0, 100000));
   Bind(app, "--epochs", &PpoConfig::epochs, "passes over each rollout")
       ->check(cli::Between(1, 1000));
   Bind(app, "--minibatches", &PpoConfig::minibatches, "minibatches per epoch")

@@ -187,8 +187,9 @@ class TrainingRun {
   void AnnounceExtension();
   // The fraction of the budget spent, for the learning-rate schedule.
   double BudgetFraction() const;
-  // The fraction of the selection phase done (0 before the solve, or without a phase that
-  // ends at select_steps), for the entropy schedule; from counters a checkpoint carries.
+  // The fraction of the selection phase done (-1 before the solve, or without a phase that
+  // ends at select_steps), for the entropy and rollout schedules; from counters a checkpoint
+  // carries.
   double SelectionFraction() const;
 
   // Selection: from the solve on, validates at once, every validate_every updates and at the
@@ -511,7 +512,7 @@ double TrainingRun::BudgetFraction() const {
 
 double TrainingRun::SelectionFraction() const {
   const int64_t since = StepsSinceSolve();
-  if (since < 0 || select_steps_ <= 0) return 0;
+  if (since < 0 || select_steps_ <= 0) return -1;
   return std::min(1.0, static_cast<double>(since) / static_cast<double>(select_steps_));
 }
 

@@ -44,13 +44,14 @@ inline constexpr char kPresetFast[] = "fast";
 inline constexpr char kPresetArticle[] = "article";
 inline constexpr char kCheckpointFileName[] = "checkpoint.bin";
 inline constexpr char kBestCheckpointFileName[] = "best.bin";
-// Updates between validations, by default: for the discrete lander validating every 10
-// updates picked no better policies than every 20 (a 32-episode score is noisier than
-// neighbouring policies differ) at twice the validation cost, a third of the run's
-// wall-clock; the continuous lander's every-20 picks were worse on 2 seeds of 16, so it keeps
-// 10. Measured, see docs/trainer.md, "Towards an agent that lands every time".
-inline constexpr int kValidateEvery = 20;
-inline constexpr int kValidateEveryContinuous = 10;
+// Updates between validations, by default; with the selection phase's default rollouts
+// (kSelectionRolloutSteps) every 20,480 env steps discrete, 12,288 continuous. For the
+// discrete lander validating twice as often picked no better policies (a 32-episode score is
+// noisier than neighbouring policies differ) at twice the validation cost, a third of the
+// run's wall-clock; the continuous lander's picks at half its cadence were worse on 2 seeds
+// of 16. Measured, see docs/trainer.md, "Towards an agent that lands every time".
+inline constexpr int kValidateEvery = 10;
+inline constexpr int kValidateEveryContinuous = 3;
 // The fast preset's selection phase, both variants (288 updates of 16 x 64 steps): policies
 // keep improving well past 96 updates after the solve, and the weakest seeds need the most;
 // measured, see docs/trainer.md, "Towards an agent that lands every time".

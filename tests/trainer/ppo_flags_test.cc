@@ -33,7 +33,8 @@ TEST(FastPpoFlagsTest, TheVariantPicksTheDefaults) {
 
 TEST(FastPpoFlagsTest, EveryFlagGivenOverridesEitherVariant) {
   const std::string flags =
-      "--envs 8 --lr 1e-3 --no-anneal-lr --rollout-steps 32 --epochs 3 --minibatches 4 "
+      "--envs 8 --lr 1e-3 --no-anneal-lr --rollout-steps 32 --selection-rollout-steps 48 "
+      "--epochs 3 --minibatches 4 "
       "--gamma 0.99 --gae-lambda 0.9 --clip 0.3 --ent-coef 0.02 --selection-ent-coef 0.001 "
       "--vf-coef 0.7 "
       "--max-grad-norm 0.9 --adam-eps 1e-7 --no-adv-norm --no-reward-norm --no-obs-norm "
@@ -45,6 +46,7 @@ TEST(FastPpoFlagsTest, EveryFlagGivenOverridesEitherVariant) {
     EXPECT_EQ(c.learning_rate, 1e-3);
     EXPECT_FALSE(c.anneal_learning_rate);
     EXPECT_EQ(c.rollout_steps, 32);
+    EXPECT_EQ(c.selection_rollout_steps, 48);
     EXPECT_EQ(c.epochs, 3);
     EXPECT_EQ(c.minibatches, 4);
     EXPECT_EQ(c.gamma, 0.99);

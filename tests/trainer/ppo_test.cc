@@ -111,6 +111,17 @@ TEST(FastPpoTest, ValidateRejectsMinibatchesThatDoNotDivideTheBatch) {
   c.minibatches = 4;
   EXPECT_EQ(ValidatePpoConfig(c).code(), StatusCode::kInvalidArgument);
   EXPECT_TRUE(ValidatePpoConfig(PpoConfig()).ok());
+  // The selection phase's rollouts must divide too (16 x 60 = 960 is not a multiple of 128).
+  PpoConfig selection;
+  selection.minibatches = 128;
+  selection.selection_rollout_steps = 60;
+  const Status s = ValidatePpoConfig(selection);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("selection rollout steps (960)"), std::string::npos) << s.ToString();
+  selection.selection_rollout_steps = 256;
+  EXPECT_TRUE(ValidatePpoConfig(selection).ok());
+  selection.selection_rollout_steps = -1;
+  EXPECT_EQ(ValidatePpoConfig(selection).code(), StatusCode::kInvalidArgument);
 }
 
 // Action 2 pays 1, the others 0: the policy must come to prefer it.

@@ -321,8 +321,11 @@ TEST_F(TrainTest, StopRequestSavesACheckpointAndReturnsInterrupted) {
 TEST(SelectionDefaultsTest, FollowThePresetAndVariantAndTheFlagsOverrideThem) {
   TrainOptions o;
   EXPECT_EQ(kFastSelectSteps, 294912);
-  EXPECT_EQ(kValidateEvery, 20);
-  EXPECT_EQ(kValidateEveryContinuous, 10);
+  EXPECT_EQ(kValidateEvery, 10);
+  EXPECT_EQ(kValidateEveryContinuous, 3);
+  // With the phase's rollouts that is every 20,480 env steps discrete and 12,288 continuous.
+  EXPECT_EQ(FastPpoDefaults(false).selection_rollout_steps, 128);
+  EXPECT_EQ(FastPpoDefaults(true).selection_rollout_steps, 256);
   for (const bool continuous : {false, true}) {
     o.env.continuous = continuous;
     o.select_steps = -1;
@@ -579,6 +582,41 @@ TEST_F(TrainTest, SelectionEntropyCoefAnnealsOverTheSelectionPhase) {
   const auto& ru = resumed.history.updates();
   ASSERT_EQ(ru.size(), 6u);
   EXPECT_NEAR(ru.back().stats.entropy_coef, u.back().stats.entropy_coef, 1e-12);
+}
+
+// Once solved, updates collect selection_rollout_steps per env: the generous env solves in
+// update 2 (at 500 env steps), so updates 3 and 4 take 4 x 128 steps each; a run resumed in
+// the phase goes on with the longer rollouts (the setting travels in the checkpoint).
+TEST_F(TrainTest, SelectionRolloutsAreAsLongAsAsked) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  TrainOptions o = Tiny();
+  o.max_env_steps = 0;
+  o.select_steps = 700;  // ends with the first update past 500 + 700: update 4, at 1536
+  o.fast.selection_rollout_steps = 128;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
+  ASSERT_EQ(r.solved_at_env_steps, 500);
+  const auto& u = r.history.updates();
+  ASSERT_EQ(u.size(), 4u);
+  const std::vector<int64_t> expected = {256, 512, 1024, 1536};
+  for (size_t k = 0; k < u.size(); ++k) EXPECT_EQ(u[k].env_steps, expected[k]) << k;
+  EXPECT_EQ(r.env_steps, 1536);
+
+  TrainOptions first = o;
+  first.output_dir = (dir_ / "rollouts").string();
+  first.max_env_steps = 1024;  // stops after update 3, in the phase
+  TrainResult part;
+  ASSERT_TRUE(Train(first, &generous, nullptr, nullptr, &part).ok());
+  TrainOptions rest = Tiny();  // no selection rollout setting given: it comes from the checkpoint
+  rest.max_env_steps = 0;
+  rest.select_steps = 700;
+  rest.resume_from = part.checkpoint_path;
+  rest.output_dir = first.output_dir;
+  TrainResult resumed;
+  ASSERT_TRUE(Train(rest, &generous, nullptr, nullptr, &resumed).ok());
+  ASSERT_EQ(resumed.history.updates().size(), 4u);
+  EXPECT_EQ(resumed.history.updates().back().env_steps, 1536);
 }
 
 // Makes envs from `inner` except vectors of `refused_size` envs, which fail with `code`.
