@@ -133,6 +133,22 @@ class _Part:
             time.sleep(0.01)
         return True
 
+    def silent(self):
+        """Whether the session stream goes unanswered: a GetSpec on it gets no reply within
+        the stream's reply timeout (which then breaks it). For a unary step past its deadline:
+        a slow server still answers, a blackholed connection does not."""
+        if self.session.broken:
+            return True
+        if self.session.pending:
+            return False  # a probe's reply would queue behind replies owed to others
+        try:
+            self.session.call(pb.SessionRequest(get_spec=pb.GetSpecRequest()))
+        except errors.DeadlineExceededError:
+            return True
+        except errors.LanderError:
+            return self.session.broken
+        return False
+
 
 def _target_count(address):
     """How many addresses a target lists (1 for a name or a single address)."""
@@ -191,7 +207,8 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
     "unary", or "session" with round_robin, whose unary calls would be spread over replicas
     that do not hold the vectors (refused as a ValueError if asked for explicitly). Either
     way the vectors belong to their Session and die with it. step_timeout: the deadline of a
-    unary step, seconds. Connection keywords: see ConnectionOptions, or pass
+    unary step, and of each reply on the session stream (make, reset, steps), seconds; None:
+    none. Connection keywords: see ConnectionOptions, or pass
     `connection=ConnectionOptions(...)`.
     """
 
@@ -265,7 +282,7 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
         channel = conn.make_channel(connection, connection_index=k)
         try:
             conn.wait_ready(channel, connection)
-            session = Session(channel, self._metadata)
+            session = Session(channel, self._metadata, reply_timeout=self._step_timeout)
         except BaseException:
             channel.close()
             raise
@@ -655,14 +672,17 @@ class RemoteVectorEnv(StreamOwner, _VectorEnvBase):
 
     def _can_rebuild(self, part, fault):
         """Whether `fault` (met by a call on `part`) means the part's server went away: its
-        stream broke, a call found no server, or a call found no vector (NOT_FOUND) on a
-        server whose session with this part has ended (a new process)."""
+        stream broke, a call found no server, a call timed out and the session stream is
+        silent too, or a call found no vector (NOT_FOUND) on a server whose session with this
+        part has ended (a new process)."""
         if self._journal is None or self._refused or self.closed:
             return False
         if fault.code not in _GONE_CODES:
             return False
         if part.session.broken or fault.code is grpc.StatusCode.UNAVAILABLE:
             return True
+        if fault.code is grpc.StatusCode.DEADLINE_EXCEEDED:
+            return part.silent()
         return part.gone(wait=1.0)
 
     def _recover(self, index, fault, finish):

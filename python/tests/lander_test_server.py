@@ -162,7 +162,9 @@ def address_list(replicas):
 
 class CuttableProxy:
     """A loopback TCP proxy to `upstream` ("host:port") whose cut() resets every connection
-    through it at once, as a network cut does; new connections are taken afterwards."""
+    through it at once, as a network cut does, and whose stall() makes them silent (bytes are
+    swallowed, nothing is closed), as a blackhole or a frozen host does; new connections are
+    taken afterwards either way."""
 
     def __init__(self, upstream):
         host, port = upstream.rsplit(":", 1)
@@ -171,6 +173,7 @@ class CuttableProxy:
         self.address = "127.0.0.1:%d" % self._listener.getsockname()[1]
         self._lock = threading.Lock()
         self._sockets = []
+        self._stalled = set()  # sockets whose bytes are swallowed
         threading.Thread(target=self._accept, daemon=True).start()
 
     def _accept(self):
@@ -189,14 +192,14 @@ class CuttableProxy:
             for a, b in ((client, server), (server, client)):
                 threading.Thread(target=self._pump, args=(a, b), daemon=True).start()
 
-    @staticmethod
-    def _pump(source, sink):
+    def _pump(self, source, sink):
         try:
             while True:
                 data = source.recv(65536)
                 if not data:
                     break
-                sink.sendall(data)
+                if source not in self._stalled:
+                    sink.sendall(data)
         except OSError:
             pass
         for s in (source, sink):
@@ -216,6 +219,20 @@ class CuttableProxy:
             except OSError:
                 pass
 
+    def stall(self):
+        """Every connection through the proxy goes silent in both directions, kept open."""
+        with self._lock:
+            self._stalled.update(self._sockets)
+
     def close(self):
+        """Stops the proxy; every connection through it ends (shut down first: a close alone
+        would wait for a stalled pump's recv, so a silenced server would never hear of it)."""
         self._listener.close()
+        with self._lock:
+            sockets = list(self._sockets)
+        for s in sockets:
+            try:
+                s.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
         self.cut()

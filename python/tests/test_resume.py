@@ -6,6 +6,7 @@ undisturbed run's element by element, in every autoreset mode, both step transpo
 continuous lander, RemoteEnv and the SB3 adapter. And what must not be cured: resume=False,
 a refused rebuild (the fallback), a NOT_FOUND on a live server."""
 
+import time
 import unittest
 
 import grpc
@@ -169,6 +170,53 @@ class NetworkCutTest(unittest.TestCase):
                     got = trajectory(envs, 40, {8: proxy.cut, 30: proxy.cut})
                     self.assertEqual(envs.stats.rebuilds, 2, transport)
                 assert_same(self, got, want)
+        finally:
+            proxy.close()
+
+
+class BlackholeTest(unittest.TestCase):
+    """Every connection to the server goes silent without a reset (a blackhole, a frozen
+    host): no call may wait forever. The awaited reply's deadline (step_timeout) breaks the
+    stream and the envs are rebuilt over a new connection, or, with resume off, the call
+    raises DeadlineExceededError."""
+
+    def tearDown(self):
+        # The silenced sessions' vectors outlive the proxy on REPLICAS[1] for the grace
+        # period; the next tests count the replicas holding envs.
+        deadline = time.monotonic() + 60
+        while REPLICAS[1].server.metric("lander_envs_live") > 0:
+            self.assertLess(time.monotonic(), deadline, "silenced vectors were never reclaimed")
+            time.sleep(0.1)
+
+    def test_a_silent_connection_is_cured_after_step_timeout(self):
+        proxy = CuttableProxy(REPLICAS[1].address)
+        try:
+            with lc.RemoteVectorEnv(3, REPLICAS[1].address, client_id="reference") as envs:
+                want = trajectory(envs, 30)
+            for transport in ("session", "unary"):
+                start = time.monotonic()
+                with lc.RemoteVectorEnv(3, proxy.address, client_id="silent",
+                                        step_transport=transport, step_timeout=1.0) as envs:
+                    got = trajectory(envs, 30, {8: proxy.stall})
+                    self.assertEqual(envs.stats.rebuilds, 1, transport)
+                self.assertLess(time.monotonic() - start, 20, transport)
+                assert_same(self, got, want)
+        finally:
+            proxy.close()
+
+    def test_resume_off_raises_deadline_exceeded(self):
+        proxy = CuttableProxy(REPLICAS[1].address)
+        try:
+            for transport in ("session", "unary"):
+                with lc.RemoteVectorEnv(2, proxy.address, client_id="silent-off",
+                                        step_transport=transport, step_timeout=1.0,
+                                        resume=False) as envs:
+                    envs.reset(seed=1)
+                    proxy.stall()
+                    start = time.monotonic()
+                    with self.assertRaises(lc.DeadlineExceededError, msg=transport):
+                        envs.step([0, 1])
+                    self.assertLess(time.monotonic() - start, 5, transport)
         finally:
             proxy.close()
 
