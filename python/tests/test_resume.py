@@ -183,10 +183,8 @@ class BlackholeTest(unittest.TestCase):
     def tearDown(self):
         # The silenced sessions' vectors outlive the proxy on REPLICAS[1] for the grace
         # period; the next tests count the replicas holding envs.
-        deadline = time.monotonic() + 60
-        while REPLICAS[1].server.metric("lander_envs_live") > 0:
-            self.assertLess(time.monotonic(), deadline, "silenced vectors were never reclaimed")
-            time.sleep(0.1)
+        self.assertEqual(REPLICAS[1].server.wait_metric("lander_envs_live", 0, timeout=60), 0,
+                         "silenced vectors were never reclaimed")
 
     def test_a_silent_connection_is_cured_after_step_timeout(self):
         proxy = CuttableProxy(REPLICAS[1].address)
