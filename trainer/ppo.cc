@@ -41,18 +41,16 @@ PpoConfig FastPpoDefaults(bool continuous) {
 
 namespace {
 
-// What is wrong with c.selection_rollout_steps, or "" (c's minibatches already checked).
-std::string SelectionRolloutProblem(const PpoConfig& c) {
-  if (c.selection_rollout_steps == 0) return "";
-  if (c.selection_rollout_steps < 1 || c.selection_rollout_steps > 100000) {
-    return "selection rollout steps must be 0 (= rollout steps) or in 1..100000";
+// What is wrong with rollouts of `steps` steps per env (the setting `what`, allowed to be
+// `allowed`, e.g. "in 1..100000") for c's envs and minibatches, or "".
+std::string RolloutProblem(const PpoConfig& c, int steps, const std::string& what,
+                           const std::string& allowed) {
+  if (steps < 1 || steps > 100000) return what + " must be " + allowed;
+  if (int64_t{c.num_envs} * steps > 10000000) {
+    return "envs x " + what + " must be at most 10000000";
   }
-  if (int64_t{c.num_envs} * c.selection_rollout_steps > 10000000) {
-    return "envs x selection rollout steps must be at most 10000000";
-  }
-  if ((c.num_envs * c.selection_rollout_steps) % c.minibatches != 0) {
-    return "envs x selection rollout steps (" +
-           std::to_string(c.num_envs * c.selection_rollout_steps) +
+  if (c.minibatches < 1 || (c.num_envs * steps) % c.minibatches != 0) {
+    return "envs x " + what + " (" + std::to_string(c.num_envs * steps) +
            ") must be a multiple of the number of minibatches (" + std::to_string(c.minibatches) +
            ")";
   }
@@ -69,20 +67,17 @@ Status ValidatePpoConfig(const PpoConfig& c) {
   // overflowing the rollout's size or allocating without bound; lander-train's flags have the
   // same ranges.
   if (c.num_envs < 1 || c.num_envs > 100000) return bad("envs must be in 1..100000");
-  if (c.rollout_steps < 1 || c.rollout_steps > 100000) {
-    return bad("rollout steps must be in 1..100000");
-  }
-  if (int64_t{c.num_envs} * c.rollout_steps > 10000000) {
-    return bad("envs x rollout steps must be at most 10000000");
-  }
   if (c.epochs < 1 || c.epochs > 1000) return bad("epochs must be in 1..1000");
-  if (c.minibatches < 1 || (c.num_envs * c.rollout_steps) % c.minibatches != 0) {
-    return bad("envs x rollout steps (" + std::to_string(c.num_envs * c.rollout_steps) +
-               ") must be a multiple of the number of minibatches (" +
-               std::to_string(c.minibatches) + ")");
-  }
-  if (const std::string problem = SelectionRolloutProblem(c); !problem.empty()) {
+  if (const std::string problem =
+          RolloutProblem(c, c.rollout_steps, "rollout steps", "in 1..100000");
+      !problem.empty()) {
     return bad(problem);
+  }
+  if (c.selection_rollout_steps != 0) {
+    const std::string problem =
+        RolloutProblem(c, c.selection_rollout_steps, "selection rollout steps",
+                       "0 (= rollout steps) or in 1..100000");
+    if (!problem.empty()) return bad(problem);
   }
   if (!(c.learning_rate > 0)) return bad("learning rate must be > 0");
   if (!(c.gamma > 0 && c.gamma <= 1)) return bad("gamma must be in (0, 1]");
@@ -143,9 +138,7 @@ FastPpo::FastPpo(const PpoConfig& config, bool continuous, uint64_t seed)
       adam_(params_, {.learning_rate = config.learning_rate, .eps = config.adam_eps}),
       reward_scaler_(config.num_envs, config.gamma) {
   agent_.Initialize(InitScheme::kOrthogonal, &rng_);
-  rollout_.Resize(config_.rollout_steps, config_.num_envs,
-                  continuous ? agent_.spec().action_size : 0);
-  order_.resize(rollout_.size());
+  SizeRollout(config_.rollout_steps);
   tracker_.Reset(config_.num_envs);
 }
 
@@ -176,10 +169,7 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
   }
   const int n = config_.num_envs;
   const int steps = RolloutSteps();
-  if (rollout_.steps != steps) {
-    rollout_.Resize(steps, n, agent_.continuous() ? agent_.spec().action_size : 0);
-    order_.resize(rollout_.size());
-  }
+  if (rollout_.steps != steps) SizeRollout(steps);  // once, at the solve
   const bool normalize = agent_.spec().normalize_observations;
   for (int t = 0; t < steps; ++t) {
     if (normalize) agent_.observation_filter().Update(raw_obs_);
@@ -242,6 +232,11 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
   ComputeGae(steps, n, config_.gamma, config_.gae_lambda, ro.rewards, ro.values, ro.episode_end,
              std::span<const float>(last_values_.data(), n), ro.advantages, ro.returns);
   return Status::Ok();
+}
+
+void FastPpo::SizeRollout(int steps) {
+  rollout_.Resize(steps, config_.num_envs, agent_.continuous() ? agent_.spec().action_size : 0);
+  order_.resize(rollout_.size());
 }
 
 int FastPpo::RolloutSteps() const {

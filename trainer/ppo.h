@@ -105,6 +105,9 @@ class FastPpo final : public Algorithm {
   Rollout* mutable_rollout() { return &rollout_; }
 
  private:
+  // Sizes the rollout buffers (and the shuffle order) for `steps` steps per env.
+  void SizeRollout(int steps);
+
   const PpoConfig config_;
   nn::Rng rng_;
   ActorCritic agent_;

@@ -52,7 +52,8 @@ inline constexpr char kBestCheckpointFileName[] = "best.bin";
 // of 16. Measured, see docs/trainer.md, "Towards an agent that lands every time".
 inline constexpr int kValidateEvery = 10;
 inline constexpr int kValidateEveryContinuous = 3;
-// The fast preset's selection phase, both variants (288 updates of 16 x 64 steps): policies
+// The fast preset's selection phase, both variants (144 updates of 16 x 128 steps, the
+// continuous lander's 72 of 16 x 256): policies
 // keep improving well past 96 updates after the solve, and the weakest seeds need the most;
 // measured, see docs/trainer.md, "Towards an agent that lands every time".
 inline constexpr int64_t kFastSelectSteps = 294912;
