@@ -40,6 +40,30 @@ std::string EvalSummaryLine(const std::vector<double>& returns, bool determinist
   return buf;
 }
 
+Status LoadAgent(const Checkpoint& checkpoint, const std::string& path,
+                 std::unique_ptr<ActorCritic>* agent) {
+  PolicySpec spec;
+  try {
+    spec = checkpoint.header.at("policy").get<PolicySpec>();
+  } catch (const nlohmann::json::exception& e) {
+    return Status::DataLoss("checkpoint " + path +
+                            " has no usable network description: " + e.what());
+  }
+  if (const Status valid = ValidatePolicySpec(spec); !valid.ok()) {
+    return Status::DataLoss("checkpoint " + path +
+                            " describes networks that cannot be built: " + valid.message());
+  }
+  auto loaded = std::make_unique<ActorCritic>(spec);
+  try {
+    LANDER_RETURN_IF_ERROR(RestoreAgent(checkpoint, loaded.get()));
+  } catch (const nlohmann::json::exception& e) {
+    return Status::DataLoss("checkpoint " + path +
+                            ": its network state does not read back: " + e.what());
+  }
+  *agent = std::move(loaded);
+  return Status::Ok();
+}
+
 Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result) {
   *result = EvalResult();
   std::ostream& out = options.out != nullptr ? *options.out : std::cout;
@@ -48,24 +72,9 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
   LANDER_RETURN_IF_ERROR(ReadCheckpoint(options.checkpoint, &checkpoint));
   TrainOptions settings;
   LANDER_RETURN_IF_ERROR(SettingsFromCheckpoint(checkpoint, &settings));
-  PolicySpec spec;
-  try {
-    spec = checkpoint.header.at("policy").get<PolicySpec>();
-  } catch (const nlohmann::json::exception& e) {
-    return Status::DataLoss("checkpoint " + options.checkpoint +
-                            " has no usable network description: " + e.what());
-  }
-  if (const Status valid = ValidatePolicySpec(spec); !valid.ok()) {
-    return Status::DataLoss("checkpoint " + options.checkpoint +
-                            " describes networks that cannot be built: " + valid.message());
-  }
-  ActorCritic agent(spec);
-  try {
-    LANDER_RETURN_IF_ERROR(RestoreAgent(checkpoint, &agent));
-  } catch (const nlohmann::json::exception& e) {
-    return Status::DataLoss("checkpoint " + options.checkpoint +
-                            ": its network state does not read back: " + e.what());
-  }
+  std::unique_ptr<ActorCritic> loaded;
+  LANDER_RETURN_IF_ERROR(LoadAgent(checkpoint, options.checkpoint, &loaded));
+  ActorCritic& agent = *loaded;
 
   std::unique_ptr<VectorEnv> env;
   LANDER_RETURN_IF_ERROR(envs->Make(settings.env, 1, &env));
@@ -116,7 +125,7 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
   return Status::Ok();
 }
 
-Status Validate(ActorCritic& agent, uint64_t seed, bool deterministic, VectorEnv* env,
+Status Validate(ActorCritic& agent, uint64_t seed, bool deterministic, int episodes, VectorEnv* env,
                 ValidationResult* result) {
   *result = ValidationResult();
   const int n = env->num_envs();
@@ -124,9 +133,11 @@ Status Validate(ActorCritic& agent, uint64_t seed, bool deterministic, VectorEnv
   ResetArgs reset;
   reset.seed = seed;
   LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
-  std::vector<double> returns(n, 0.0);
-  std::vector<bool> done(n, false);
-  int remaining = n;
+  std::vector<std::vector<double>> returns_of(n);  // per env, in the order they finished
+  std::vector<double> running(n, 0.0);
+  std::vector<int> left(n);  // episodes env e still has to finish
+  for (int e = 0; e < n; ++e) left[e] = episodes / n + (e < episodes % n ? 1 : 0);
+  int remaining = episodes;
   nn::Rng rng(seed);  // the same sampling noise for every validation; unused if deterministic
   ActionBatch act;
   Matrix<float> obs;
@@ -138,14 +149,19 @@ Status Validate(ActorCritic& agent, uint64_t seed, bool deterministic, VectorEnv
                                               : env->StepDiscrete(act.discrete, &step));
     result->env_steps += n;
     for (int e = 0; e < n; ++e) {
-      if (done[e]) continue;
-      returns[e] += step.rewards[e];
+      if (left[e] == 0) continue;
+      running[e] += step.rewards[e];
       if (step.terminated[e] || step.truncated[e]) {
-        done[e] = true;
+        returns_of[e].push_back(running[e]);
+        running[e] = 0;
+        --left[e];
         --remaining;
       }
     }
   }
+  std::vector<double> returns;  // env by env, so the sums run in one order whatever the timing
+  returns.reserve(episodes);
+  for (const std::vector<double>& r : returns_of) returns.insert(returns.end(), r.begin(), r.end());
   static_cast<ReturnStats&>(*result) = SummarizeReturns(returns);
   result->landed = static_cast<int>(std::count_if(returns.begin(), returns.end(),
                                                   [](double x) { return x >= kRewardThreshold; }));

@@ -14,10 +14,12 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "server/sim/status.h"
+#include "trainer/checkpoint.h"
 #include "trainer/envs.h"
 #include "trainer/policy.h"
 
@@ -67,12 +69,19 @@ struct ValidationResult : ReturnStats {
 
 // Resets `env` (env i with seed + i) and runs `agent`'s policy, its most likely action if
 // `deterministic`, else a sample from a generator seeded with `seed`, until every env has
-// finished one episode; the result is over those num_envs() episodes. Reusing the seeds makes
-// successive policies meet the same landers (and the same sampling noise), so their scores
-// differ by the policy rather than by the draw. `env` must be in SAME_STEP autoreset mode.
-// Errors are the env's. Touches no state of the agent but its networks' activations.
-Status Validate(ActorCritic& agent, uint64_t seed, bool deterministic, VectorEnv* env,
+// finished its share of `episodes` (env i plays episodes / n, one more if i < episodes % n,
+// for n = num_envs(); later episodes carry on the env's stream); the result is over those
+// episodes. Reusing the seeds makes successive policies meet the same landers (and the same
+// sampling noise), so their scores differ by the policy rather than by the draw. `env` must be
+// in SAME_STEP autoreset mode. Errors are the env's. Touches no state of the agent but its
+// networks' activations. REQUIRES: episodes >= num_envs().
+Status Validate(ActorCritic& agent, uint64_t seed, bool deterministic, int episodes, VectorEnv* env,
                 ValidationResult* result);
+
+// The networks of checkpoint `checkpoint` (read from `path`, which only names it in errors):
+// DATA_LOSS if it has no buildable network description or its tensors do not read back.
+Status LoadAgent(const Checkpoint& checkpoint, const std::string& path,
+                 std::unique_ptr<ActorCritic>* agent);
 
 }  // namespace lander::trainer
 

@@ -74,6 +74,16 @@ const ValidationRow* History::BestValidation() const {
   return best == validations_.end() ? nullptr : &*best;
 }
 
+std::vector<const ValidationRow*> History::BestValidations(int k) const {
+  std::vector<const ValidationRow*> rows;
+  for (const ValidationRow& row : validations_) rows.push_back(&row);
+  std::stable_sort(rows.begin(), rows.end(), [](const ValidationRow* a, const ValidationRow* b) {
+    return a->score() > b->score();
+  });
+  if (rows.size() > static_cast<size_t>(std::max(k, 0))) rows.resize(std::max(k, 0));
+  return rows;
+}
+
 Status History::FromJson(const nlohmann::json& j) {
   History h;
   try {

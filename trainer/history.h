@@ -67,6 +67,9 @@ class History {
   const std::vector<ValidationRow>& validations() const { return validations_; }
   // The highest validation score so far (the first of equals), or nullptr before the first.
   const ValidationRow* BestValidation() const;
+  // The min(k, validations) highest-scored validations, best first; equals in the order they
+  // were played (so the first is BestValidation()).
+  std::vector<const ValidationRow*> BestValidations(int k) const;
   // Mean return of the last min(n, episodes) episodes; 0 with none.
   double MeanOfLast(int n) const;
 

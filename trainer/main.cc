@@ -198,6 +198,8 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
   if (const lander::trainer::ValidationRow* best = result.history.BestValidation()) {
     summary << " best_validation=" << best->score() << " best_at_env_steps=" << best->env_steps;
   }
+  if (!result.best_path.empty()) summary << " kept_at_env_steps=" << result.kept_env_steps;
+  if (result.examined) summary << " exam_score=" << result.exam_score;
   if (!options.output_dir.empty()) {
     std::ofstream(std::filesystem::path(options.output_dir) / "summary.txt")
         << summary.str() << '\n';
@@ -231,8 +233,13 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
                   best->score(), static_cast<long long>(best->env_steps),
                   result.history.validations().size(),
                   static_cast<long long>(result.validation_env_steps));
-    std::cout << line << (result.best_path.empty() ? "" : "; policy: " + result.best_path)
-              << std::endl;
+    std::cout << line;
+    if (result.examined) {
+      std::snprintf(line, sizeof(line), "; the final exam kept the policy of %lld env steps",
+                    static_cast<long long>(result.kept_env_steps));
+      std::cout << line;
+    }
+    std::cout << (result.best_path.empty() ? "" : "; policy: " + result.best_path) << std::endl;
   }
   if (!result.checkpoint_path.empty()) {
     std::cout << "Checkpoint: " << result.checkpoint_path << "  History: " << options.output_dir
@@ -325,6 +332,17 @@ int main(int argc, char** argv) {
                    "sampled episodes (envs) per validation, ranked with the deterministic ones "
                    "(0 = deterministic only)")
       ->check(lander::cli::Between(0, 1024))
+      ->capture_default_str();
+  train
+      ->add_option("--exam-candidates", options.exam_candidates,
+                   "best-validated policies that sit a final exam when the selection phase "
+                   "ends; the exam's best becomes best.bin (0 = none: the best-validated)")
+      ->check(lander::cli::Between(0, 16))
+      ->capture_default_str();
+  train
+      ->add_option("--exam-episodes", options.exam_episodes,
+                   "deterministic and as many sampled episodes per exam candidate")
+      ->check(lander::cli::Between(1, 1000))
       ->capture_default_str();
   train->add_flag("--continuous", options.env.continuous,
                   "LunarLanderContinuous-v3 (2 throttles; fast preset)");

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <thread>
@@ -56,6 +57,12 @@ Status CheckOptions(const TrainOptions& o) {
   if (o.validate_sampled_episodes < 0 || o.validate_sampled_episodes > 1024) {
     return Status::InvalidArgument("--validate-sampled must be in [0, 1024]");
   }
+  if (o.exam_candidates < 0 || o.exam_candidates > 16) {
+    return Status::InvalidArgument("--exam-candidates must be in [0, 16] (0 = no final exam)");
+  }
+  if (o.exam_episodes < 1 || o.exam_episodes > 1000) {
+    return Status::InvalidArgument("--exam-episodes must be in [1, 1000]");
+  }
   return Status::Ok();
 }
 
@@ -76,6 +83,34 @@ std::string FormatRate(double steps_per_second) {
     std::snprintf(buf, sizeof(buf), "%.0f", steps_per_second);
   }
   return buf;
+}
+
+// One candidate's marks in the final exam.
+struct ExamMark {
+  int64_t env_steps = 0;  // when the candidate was validated
+  int64_t updates = 0;
+  double validation_score = 0;
+  int episodes = 0;  // of each mode
+  ValidationResult deterministic, sampled;
+  double score() const { return (deterministic.mean + sampled.mean) / 2; }
+};
+
+// exam.csv: one row per candidate in the order examined (best-validated first).
+Status WriteExamCsv(const std::string& dir, const std::vector<ExamMark>& marks, size_t kept) {
+  const std::string path = (std::filesystem::path(dir) / kExamCsvFileName).string();
+  std::ofstream csv(path);
+  csv << "env_steps,updates,validation_score,episodes,mean,min,landed,sampled_mean,sampled_min,"
+         "sampled_landed,score,kept\n";
+  for (size_t i = 0; i < marks.size(); ++i) {
+    const ExamMark& m = marks[i];
+    csv << m.env_steps << ',' << m.updates << ',' << m.validation_score << ',' << m.episodes << ','
+        << m.deterministic.mean << ',' << m.deterministic.min << ',' << m.deterministic.landed
+        << ',' << m.sampled.mean << ',' << m.sampled.min << ',' << m.sampled.landed << ','
+        << m.score() << ',' << (i == kept ? 1 : 0) << '\n';
+  }
+  csv.close();
+  if (!csv) return Status::Internal("cannot write " + path);
+  return Status::Ok();
 }
 
 }  // namespace
@@ -196,7 +231,21 @@ class TrainingRun {
   // very end. A failed validation costs the run its score, not its training.
   void MaybeValidate();
   Status ValidateAndKeepBest();
-  Status ValidateOn(int episodes, uint64_t seed, bool deterministic, ValidationResult* v);
+  // `episodes` episodes of `agent` on `envs` envs made for the purpose, seeded from `seed`.
+  Status ValidateOn(ActorCritic& agent, int envs, int episodes, uint64_t seed, bool deterministic,
+                    ValidationResult* v);
+
+  // The final exam (see the top of train.h).
+  bool ExamOn() const { return o_.exam_candidates >= 2 && !o_.output_dir.empty(); }
+  std::string OutputPath(const std::string& name) const;
+  std::string CandidatePath(int64_t env_steps) const;
+  // Keeps the latest validation's policy in candidates/ if it is among the exam_candidates
+  // best so far, and drops the one it displaced. A file not written is only warned about.
+  void KeepCandidate();
+  // Examines the candidates and makes the winner best.bin. A stop request or an error ends
+  // it early (warned about), leaving best.bin the best-validated policy.
+  void FinalExam();
+  Status Examine(const ValidationRow& candidate, Checkpoint* policy, ExamMark* mark);
 
   // Checkpoints: `path` empty writes nothing.
   Status SaveTo(const std::string& path);
@@ -300,8 +349,9 @@ Status TrainingRun::PrepareOutput() {
   std::filesystem::create_directories(o_.output_dir, ec);
   if (ec) return Status::Internal("cannot create " + o_.output_dir + ": " + ec.message());
   result_->checkpoint_path = (std::filesystem::path(o_.output_dir) / kCheckpointFileName).string();
-  if (history_.BestValidation() != nullptr) {
-    result_->best_path = (std::filesystem::path(o_.output_dir) / kBestCheckpointFileName).string();
+  if (const ValidationRow* best = history_.BestValidation()) {
+    result_->best_path = OutputPath(kBestCheckpointFileName);
+    result_->kept_env_steps = best->env_steps;
   }
   return Status::Ok();
 }
@@ -541,12 +591,15 @@ void TrainingRun::MaybeValidate() {
 Status TrainingRun::ValidateAndKeepBest() {
   ValidationRow row{.env_steps = env_steps_, .updates = updates_};
   ValidationResult v;
-  LANDER_RETURN_IF_ERROR(ValidateOn(o_.validate_episodes, o_.validate_seed, true, &v));
+  ActorCritic& agent = algorithm_->agent();
+  LANDER_RETURN_IF_ERROR(
+      ValidateOn(agent, o_.validate_episodes, o_.validate_episodes, o_.validate_seed, true, &v));
   row.mean = v.mean;
   row.stddev = v.stddev;
   row.min = v.min;
   if (o_.validate_sampled_episodes > 0) {
-    LANDER_RETURN_IF_ERROR(ValidateOn(o_.validate_sampled_episodes,
+    LANDER_RETURN_IF_ERROR(ValidateOn(agent, o_.validate_sampled_episodes,
+                                      o_.validate_sampled_episodes,
                                       o_.validate_seed + kSampledValidationSeedOffset, false, &v));
     row.sampled_episodes = o_.validate_sampled_episodes;
     row.sampled_mean = v.mean;
@@ -561,11 +614,11 @@ Status TrainingRun::ValidateAndKeepBest() {
   }
   bool written = false;
   if (best && !o_.output_dir.empty()) {
-    const std::string path =
-        (std::filesystem::path(o_.output_dir) / kBestCheckpointFileName).string();
+    const std::string path = OutputPath(kBestCheckpointFileName);
     const Status saved = SaveTo(path);
     if (saved.ok()) {
       result_->best_path = path;
+      result_->kept_env_steps = row.env_steps;
       written = true;
     } else {
       spdlog::warn("{} not written: {}", kBestCheckpointFileName, saved.ToString());
@@ -584,20 +637,111 @@ Status TrainingRun::ValidateAndKeepBest() {
   }
   out_ << buf << (best ? (written ? ", the best so far: best.bin" : ", the best so far") : "")
        << std::endl;
+  if (ExamOn()) KeepCandidate();
   return Status::Ok();
 }
 
-// One validation of `episodes` envs seeded from `seed`. The envs live for one validation
-// only: between validations (seconds to minutes) the trainer holds no more of a shared
-// server's capacity than its training envs. Errors are the envs'.
-Status TrainingRun::ValidateOn(int episodes, uint64_t seed, bool deterministic,
-                               ValidationResult* v) {
+// The envs live for one validation only: between validations (seconds to minutes) the trainer
+// holds no more of a shared server's capacity than its training envs. Errors are the envs'.
+Status TrainingRun::ValidateOn(ActorCritic& agent, int envs, int episodes, uint64_t seed,
+                               bool deterministic, ValidationResult* v) {
   std::unique_ptr<VectorEnv> validation_env;
-  LANDER_RETURN_IF_ERROR(envs_->Make(o_.env, episodes, &validation_env));
-  LANDER_RETURN_IF_ERROR(
-      Validate(algorithm_->agent(), seed, deterministic, validation_env.get(), v));
+  LANDER_RETURN_IF_ERROR(envs_->Make(o_.env, envs, &validation_env));
+  LANDER_RETURN_IF_ERROR(Validate(agent, seed, deterministic, episodes, validation_env.get(), v));
   result_->validation_env_steps += v->env_steps;
   return Status::Ok();
+}
+
+std::string TrainingRun::OutputPath(const std::string& name) const {
+  return (std::filesystem::path(o_.output_dir) / name).string();
+}
+
+std::string TrainingRun::CandidatePath(int64_t env_steps) const {
+  return (std::filesystem::path(o_.output_dir) / kCandidatesDirName /
+          ("at-" + std::to_string(env_steps) + ".bin"))
+      .string();
+}
+
+void TrainingRun::KeepCandidate() {
+  const std::vector<const ValidationRow*> best = history_.BestValidations(o_.exam_candidates + 1);
+  const auto rank = std::find(best.begin(), best.end(), &history_.validations().back());
+  if (rank - best.begin() >= o_.exam_candidates) return;  // not among the candidates
+  std::error_code ec;
+  std::filesystem::create_directories(OutputPath(kCandidatesDirName), ec);
+  const Status saved = SaveTo(CandidatePath(history_.validations().back().env_steps));
+  if (!saved.ok()) spdlog::warn("exam candidate not written: {}", saved.ToString());
+  if (static_cast<int>(best.size()) > o_.exam_candidates) {
+    std::filesystem::remove(CandidatePath(best.back()->env_steps), ec);  // displaced
+  }
+}
+
+void TrainingRun::FinalExam() {
+  const std::vector<const ValidationRow*> candidates = history_.BestValidations(o_.exam_candidates);
+  if (candidates.size() < 2) return;
+  out_ << "Final exam of the " << candidates.size() << " best-validated policies, "
+       << o_.exam_episodes << " deterministic and " << o_.exam_episodes
+       << " sampled episodes each on landers no validation met:" << std::endl;
+  std::vector<ExamMark> marks;
+  Checkpoint winner;
+  size_t kept = 0;
+  for (const ValidationRow* candidate : candidates) {
+    Checkpoint policy;
+    ExamMark mark;
+    const Status s =
+        StopRequested() ? Status::Aborted("stop requested") : Examine(*candidate, &policy, &mark);
+    if (!s.ok()) {
+      spdlog::warn("final exam not finished ({}); best.bin stays the best-validated policy",
+                   s.ToString());
+      return;
+    }
+    char buf[240];
+    std::snprintf(buf, sizeof(buf),
+                  "  the policy of %lld env steps (validation %.1f): %.1f deterministic, %.1f "
+                  "sampled (%d of %d >= 200); exam score %.1f",
+                  static_cast<long long>(mark.env_steps), mark.validation_score,
+                  mark.deterministic.mean, mark.sampled.mean, mark.sampled.landed, mark.episodes,
+                  mark.score());
+    out_ << buf << std::endl;
+    marks.push_back(mark);
+    if (marks.size() == 1 || mark.score() > marks[kept].score()) {
+      kept = marks.size() - 1;
+      winner = std::move(policy);
+    }
+  }
+  if (const Status csv = WriteExamCsv(o_.output_dir, marks, kept); !csv.ok()) {
+    spdlog::warn("{} not written: {}", kExamCsvFileName, csv.ToString());
+  }
+  if (kept != 0) {
+    if (const Status s = WriteCheckpoint(result_->best_path, winner); !s.ok()) {
+      spdlog::warn("best.bin not replaced by the exam's pick: {}", s.ToString());
+      return;
+    }
+  }
+  result_->kept_env_steps = marks[kept].env_steps;
+  result_->examined = true;
+  result_->exam_score = marks[kept].score();
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "Kept the policy of %lld env steps (exam score %.1f%s): %s",
+                static_cast<long long>(marks[kept].env_steps), marks[kept].score(),
+                kept == 0 ? ", the best-validated one too" : "", kBestCheckpointFileName);
+  out_ << buf << std::endl;
+}
+
+Status TrainingRun::Examine(const ValidationRow& candidate, Checkpoint* policy, ExamMark* mark) {
+  const std::string path = CandidatePath(candidate.env_steps);
+  LANDER_RETURN_IF_ERROR(ReadCheckpoint(path, policy));
+  std::unique_ptr<ActorCritic> agent;
+  LANDER_RETURN_IF_ERROR(LoadAgent(*policy, path, &agent));
+  mark->env_steps = candidate.env_steps;
+  mark->updates = candidate.updates;
+  mark->validation_score = candidate.score();
+  mark->episodes = o_.exam_episodes;
+  const int envs = std::min(o_.exam_episodes, kExamEnvs);
+  const uint64_t seed = o_.validate_seed + kExamSeedOffset;
+  LANDER_RETURN_IF_ERROR(
+      ValidateOn(*agent, envs, o_.exam_episodes, seed, true, &mark->deterministic));
+  return ValidateOn(*agent, envs, o_.exam_episodes, seed + kSampledValidationSeedOffset, false,
+                    &mark->sampled);
 }
 
 // Writes the whole state (settings, counters, history, the algorithm's tensors) atomically.
@@ -655,6 +799,7 @@ Status TrainingRun::Finish() {
   result_->mean100 = history_.MeanOfLast(100);
   ProgressLine(result_->wall_seconds > 0 ? static_cast<double>(env_steps_) / result_->wall_seconds
                                          : 0);
+  if (ExamOn() && !result_->interrupted && failure_.ok()) FinalExam();
   const Status saved = SaveTo(result_->checkpoint_path);
   if (!saved.ok()) {
     spdlog::error("final checkpoint not written: {}", saved.ToString());

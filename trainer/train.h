@@ -14,6 +14,14 @@
 // should be given. checkpoint.bin is always the latest state (what --resume continues).
 // Validation episodes are not training steps: they are counted apart.
 //
+// Final exam: a 64-episode validation score follows a policy's true quality only loosely, so
+// the best-scored policy is often not the best lander of the phase. The exam_candidates
+// best-validated policies wait in candidates/ (full checkpoints, replaced as better ones come);
+// when the phase ends, each plays exam_episodes deterministic and as many sampled episodes on
+// landers no validation met, and the one with the highest exam score (the mean of the two
+// means, as a validation's) becomes best.bin; exam.csv has the marks. An interrupted run, or
+// an exam an env error cuts short, keeps the best-validated policy in best.bin.
+//
 // Faults: an env error that a restart can cure (see IsRetryable) drops the iteration in
 // progress (its steps and episodes are not counted), logs one line, bumps
 // lander_trainer_env_failures_total, and re-makes the envs with exponential backoff (0.1 s
@@ -67,6 +75,19 @@ inline constexpr double kSelectUntilScore = 260;
 
 // Sampled validation episodes play other landers than the deterministic ones.
 inline constexpr uint64_t kSampledValidationSeedOffset = 5000;
+// The final exam's defaults: the three best-validated policies, 100 episodes of each mode.
+// Measured on tuning seeds 1-20 against picking by validation alone, see docs/trainer.md,
+// "Towards an agent that lands every time".
+inline constexpr int kExamCandidates = 3;
+inline constexpr int kExamEpisodes = 100;
+// Envs the exam plays its episodes on (each plays its share in turn): enough to amortise a
+// step's round trip, few enough that the envs' longest share ends soon after the average.
+inline constexpr int kExamEnvs = 20;
+// The exam's landers: envs seeded validate_seed + kExamSeedOffset + i (sampled ones
+// kSampledValidationSeedOffset further), clear of validation's and of `eval`'s default.
+inline constexpr uint64_t kExamSeedOffset = 20000;
+inline constexpr char kCandidatesDirName[] = "candidates";
+inline constexpr char kExamCsvFileName[] = "exam.csv";
 
 struct TrainOptions {
   std::string preset = kPresetFast;
@@ -101,6 +122,10 @@ struct TrainOptions {
   // validation, scored with the deterministic ones (ValidationRow::score); 0 = none.
   int validate_sampled_episodes = 32;
   uint64_t validate_seed = 20000;
+  // Best-validated policies that sit the final exam (see the top of this file); 0 or 1 = no
+  // exam, best.bin is the best-validated policy. Needs output_dir.
+  int exam_candidates = kExamCandidates;
+  int exam_episodes = kExamEpisodes;  // of each mode, per candidate
   // Checkpoint, CSVs and plot go here; empty writes nothing.
   std::string output_dir;
   // Continue from this checkpoint: the preset, its settings, env options and seed come from
@@ -127,10 +152,13 @@ struct TrainResult {
   int64_t solved_at_env_steps = 0;
   double solved_at_wall_seconds = 0;  // run wall-clock (resumed parts included) at the solve
   double wall_seconds = 0;            // this process's share of the run
-  int64_t validation_env_steps = 0;   // all validations of the run, not in env_steps
+  int64_t validation_env_steps = 0;   // all validations and the exam, not in env_steps
   double mean100 = 0;
   std::string checkpoint_path;  // empty if nothing was written
   std::string best_path;        // best.bin, empty unless a validation wrote it
+  int64_t kept_env_steps = 0;   // when best.bin's policy was validated; 0 without best.bin
+  bool examined = false;        // a final exam chose best.bin's policy
+  double exam_score = 0;        // its exam score, if examined
   History history;
 };
 

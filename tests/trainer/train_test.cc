@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <set>
 #include <sstream>
 
 #include "tests/support/metrics_scrape.h"
@@ -48,11 +49,23 @@ class TrainTest : public ::testing::Test {
     o.max_env_steps = 6 * 256;
     // Scripted envs pay the same whatever the policy; the selection bar has tests of its own.
     o.select_until_score = 0;
+    o.exam_candidates = 0;  // the final exam has tests of its own
     o.log_every = 0;
     o.progress_every_seconds = 1000;
     o.plot = false;
     o.out = &sink_;
     if (!sub.empty()) o.output_dir = (dir_ / sub).string();
+    return o;
+  }
+
+  // Tiny, unbudgeted, validating 3 envs after every update of a 700-step selection phase:
+  // on the scripted envs (100 episodes of 5 steps in the first 2 updates) it ends in update 5.
+  TrainOptions Validating(const std::string& sub) {
+    TrainOptions o = Tiny(sub);
+    o.max_env_steps = 0;
+    o.select_steps = 700;
+    o.validate_every = 1;
+    o.validate_episodes = 3;
     return o;
   }
 
@@ -483,11 +496,7 @@ TEST_F(TrainTest, SelectionBarOutsideItsRangeIsRefused) {
 TEST_F(TrainTest, SampledValidationIsScoredWithTheDeterministicOne) {
   testing::ScriptedEnvFactory paying(
       {.episode_length = 5, .reward = [](double a) { return 40.0 + a; }});
-  TrainOptions o = Tiny("run");
-  o.max_env_steps = 0;
-  o.select_steps = 700;
-  o.validate_every = 1;
-  o.validate_episodes = 3;
+  TrainOptions o = Validating("run");
   o.validate_sampled_episodes = 4;
   TrainResult r;
   ASSERT_TRUE(Train(o, &paying, nullptr, nullptr, &r).ok());
@@ -646,11 +655,7 @@ TEST_F(TrainTest, ValidationErrorsCostTheScoreNotTheTraining) {
       {.episode_length = 5, .reward = [](double) { return 50.0; }});
   for (StatusCode code : {StatusCode::kResourceExhausted, StatusCode::kPermissionDenied}) {
     RefusingFactory refusing(&generous, /*refused_size=*/3, code);
-    TrainOptions o = Tiny("run");
-    o.max_env_steps = 0;
-    o.select_steps = 700;
-    o.validate_every = 1;
-    o.validate_episodes = 3;
+    TrainOptions o = Validating("run");
     TrainResult r;
     ASSERT_TRUE(Train(o, &refusing, nullptr, nullptr, &r).ok()) << static_cast<int>(code);
     EXPECT_EQ(r.env_steps, 5 * 256);  // the selection phase ran its course
@@ -676,6 +681,113 @@ TEST_F(TrainTest, ValidationDoesNotChangeTraining) {
   ASSERT_TRUE(Train(validated, &generous, nullptr, nullptr, &b).ok());
   EXPECT_EQ(b.history.validations().size(), 5u);  // updates 2..6
   ExpectSameHistory(a.history, b.history);
+}
+
+// exam.csv's rows, split at the commas (header left out).
+std::vector<std::vector<std::string>> ReadExamCsv(const fs::path& path) {
+  std::ifstream csv(path);
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line,
+            "env_steps,updates,validation_score,episodes,mean,min,landed,sampled_mean,"
+            "sampled_min,sampled_landed,score,kept");
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> fields;
+    std::stringstream in(line);
+    for (std::string f; std::getline(in, f, ',');) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+// The final exam on the real lander (policies differ, so do their marks): the three
+// best-validated policies wait in candidates/, sit the exam when the phase ends, and the one
+// with the highest exam score becomes best.bin. Training itself is untouched.
+TEST_F(TrainTest, FinalExamKeepsTheCandidateWithTheBestExamScore) {
+  TrainOptions o = Tiny("exam");
+  o.max_env_steps = 0;
+  o.solved_threshold = -1000;  // solved at the 100th episode, whatever the policy
+  o.select_steps = 1024;
+  o.validate_every = 1;
+  o.validate_episodes = 3;
+  o.validate_sampled_episodes = 3;
+  o.exam_candidates = 3;
+  o.exam_episodes = 25;  // on 20 envs, 5 of which play two
+  TrainResult r;
+  ASSERT_TRUE(Train(o, local_.get(), nullptr, nullptr, &r).ok());
+  ASSERT_GE(r.history.validations().size(), 4u);
+  ASSERT_TRUE(r.examined);
+  EXPECT_NE(sink_.str().find("Final exam of the 3 best-validated policies, 25 deterministic"),
+            std::string::npos)
+      << sink_.str();
+
+  const std::vector<const ValidationRow*> best = r.history.BestValidations(3);
+  std::set<std::string> want, kept_files;
+  for (const ValidationRow* row : best)
+    want.insert("at-" + std::to_string(row->env_steps) + ".bin");
+  for (const auto& f : fs::directory_iterator(dir_ / "exam" / kCandidatesDirName)) {
+    kept_files.insert(f.path().filename().string());
+  }
+  EXPECT_EQ(kept_files, want);  // displaced candidates were removed
+
+  const auto rows = ReadExamCsv(dir_ / "exam" / kExamCsvFileName);
+  ASSERT_EQ(rows.size(), 3u);
+  size_t top = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    ASSERT_EQ(rows[i].size(), 12u);
+    EXPECT_EQ(rows[i][0], std::to_string(best[i]->env_steps));  // best-validated first
+    EXPECT_EQ(rows[i][3], "25");
+    if (std::stod(rows[i][10]) > std::stod(rows[top][10])) top = i;
+  }
+  for (size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i][11], i == top ? "1" : "0") << i;
+  EXPECT_EQ(r.kept_env_steps, best[top]->env_steps);
+  EXPECT_NEAR(r.exam_score, std::stod(rows[top][10]), 0.01);  // the CSV has 6 digits
+
+  Checkpoint kept, candidate;
+  ASSERT_TRUE(ReadCheckpoint(r.best_path, &kept).ok());
+  const fs::path winner = dir_ / "exam" / kCandidatesDirName / ("at-" + rows[top][0] + ".bin");
+  ASSERT_TRUE(ReadCheckpoint(winner.string(), &candidate).ok());
+  EXPECT_TRUE(CompareCheckpoints(kept, candidate).ok());
+  EXPECT_EQ(kept.header["counters"]["env_steps"], r.kept_env_steps);
+
+  TrainOptions off = o;
+  off.output_dir = (dir_ / "off").string();
+  off.exam_candidates = 0;
+  TrainResult q;
+  ASSERT_TRUE(Train(off, local_.get(), nullptr, nullptr, &q).ok());
+  ExpectSameHistory(r.history, q.history);
+  Checkpoint last_on, last_off;
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &last_on).ok());
+  ASSERT_TRUE(ReadCheckpoint(q.checkpoint_path, &last_off).ok());
+  ASSERT_EQ(last_on.tensors.size(), last_off.tensors.size());
+  for (const auto& [name, tensor] : last_on.tensors) {
+    EXPECT_TRUE(tensor == last_off.tensors.at(name)) << name;
+  }
+  EXPECT_FALSE(q.examined);
+  EXPECT_FALSE(fs::exists(dir_ / "off" / kCandidatesDirName));
+  EXPECT_FALSE(fs::exists(dir_ / "off" / kExamCsvFileName));
+  EXPECT_EQ(q.kept_env_steps, q.history.BestValidation()->env_steps);
+  EXPECT_GT(r.validation_env_steps, q.validation_env_steps);  // the exam's episodes count there
+}
+
+// An exam that cannot finish (here its envs are refused) leaves best.bin the best-validated
+// policy, as without an exam; the run itself succeeds.
+TEST_F(TrainTest, AnExamCutShortKeepsTheBestValidatedPolicy) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double a) { return 40.0 + a; }});
+  RefusingFactory refusing(&generous, /*refused_size=*/kExamEnvs, StatusCode::kUnavailable);
+  TrainOptions o = Validating("run");
+  o.exam_candidates = 3;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &refusing, nullptr, nullptr, &r).ok());
+  EXPECT_EQ(refusing.refusals(), 1);
+  EXPECT_FALSE(r.examined);
+  EXPECT_FALSE(fs::exists(dir_ / "run" / kExamCsvFileName));
+  Checkpoint best;
+  ASSERT_TRUE(ReadCheckpoint(r.best_path, &best).ok());
+  EXPECT_EQ(best.header["counters"]["env_steps"], r.history.BestValidation()->env_steps);
+  EXPECT_EQ(r.kept_env_steps, r.history.BestValidation()->env_steps);
 }
 
 TEST_F(TrainTest, ResumeCarriesTheSolveAndTheValidationsOn) {
@@ -797,7 +909,7 @@ TEST_F(TrainTest, ValidatePlaysOneDeterministicEpisodePerEnvOnFixedSeeds) {
   std::unique_ptr<VectorEnv> env;
   ASSERT_TRUE(local_->Make(EnvOptions{}, kEnvs, &env).ok());
   ValidationResult v, again;
-  ASSERT_TRUE(Validate(agent, kSeed, /*deterministic=*/true, env.get(), &v).ok());
+  ASSERT_TRUE(Validate(agent, kSeed, /*deterministic=*/true, kEnvs, env.get(), &v).ok());
   const ReturnStats want = SummarizeReturns(expected);
   EXPECT_NEAR(v.mean, want.mean, 1e-9);
   EXPECT_NEAR(v.stddev, want.stddev, 1e-9);
@@ -805,10 +917,46 @@ TEST_F(TrainTest, ValidatePlaysOneDeterministicEpisodePerEnvOnFixedSeeds) {
   EXPECT_EQ(v.max, want.max);
   EXPECT_GE(v.env_steps, kEnvs * 2);
   EXPECT_EQ(v.env_steps % kEnvs, 0);
-  ASSERT_TRUE(Validate(agent, kSeed, /*deterministic=*/true, env.get(), &again)
+  ASSERT_TRUE(Validate(agent, kSeed, /*deterministic=*/true, kEnvs, env.get(), &again)
                   .ok());  // same seeds, same landers
   EXPECT_EQ(again.mean, v.mean);
   EXPECT_EQ(again.env_steps, v.env_steps);
+}
+
+// With more episodes than envs each env plays its share in turn, carrying on its stream as
+// `eval` does: 2 envs and 3 episodes are env 0's first two and env 1's first.
+TEST_F(TrainTest, ValidateWithMoreEpisodesThanEnvsPlaysEachEnvsShareInTurn) {
+  TrainResult r;
+  ASSERT_TRUE(Train(Tiny("run"), local_.get(), nullptr, nullptr, &r).ok());
+  Checkpoint c;
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &c).ok());
+  std::unique_ptr<ActorCritic> agent;
+  ASSERT_TRUE(LoadAgent(c, r.checkpoint_path, &agent).ok());
+
+  constexpr uint64_t kSeed = 300;
+  std::vector<double> expected;
+  for (const auto& [seed, episodes] : {std::pair<uint64_t, int>{kSeed, 2}, {kSeed + 1, 1}}) {
+    std::ostringstream ignored;
+    EvalResult eval;
+    ASSERT_TRUE(Evaluate({.checkpoint = r.checkpoint_path,
+                          .episodes = episodes,
+                          .deterministic = true,
+                          .seed = seed,
+                          .record = "",
+                          .out = &ignored},
+                         local_.get(), &eval)
+                    .ok());
+    expected.insert(expected.end(), eval.returns.begin(), eval.returns.end());
+  }
+  std::unique_ptr<VectorEnv> env;
+  ASSERT_TRUE(local_->Make(EnvOptions{}, 2, &env).ok());
+  ValidationResult v;
+  ASSERT_TRUE(Validate(*agent, kSeed, /*deterministic=*/true, 3, env.get(), &v).ok());
+  const ReturnStats want = SummarizeReturns(expected);
+  EXPECT_NEAR(v.mean, want.mean, 1e-9);
+  EXPECT_NEAR(v.stddev, want.stddev, 1e-9);
+  EXPECT_EQ(v.min, want.min);
+  EXPECT_EQ(v.max, want.max);
 }
 
 // The line run.sh ends with: the mode it tested in, and how many episodes reached 200.
