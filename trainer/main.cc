@@ -336,9 +336,9 @@ int main(int argc, char** argv) {
   train
       ->add_option("--exam-candidates", options.exam_candidates,
                    "best-validated policies that sit a final exam when the selection phase "
-                   "ends; the exam's best becomes best.bin (0 = none: the best-validated)")
-      ->check(lander::cli::Between(0, 16))
-      ->capture_default_str();
+                   "ends; the exam's best becomes best.bin (default: 3, --continuous 0; 0 = "
+                   "none: the best-validated)")
+      ->check(lander::cli::Between(0, 16));
   train
       ->add_option("--exam-episodes", options.exam_episodes,
                    "deterministic and as many sampled episodes per exam candidate")

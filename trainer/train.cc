@@ -57,7 +57,7 @@ Status CheckOptions(const TrainOptions& o) {
   if (o.validate_sampled_episodes < 0 || o.validate_sampled_episodes > 1024) {
     return Status::InvalidArgument("--validate-sampled must be in [0, 1024]");
   }
-  if (o.exam_candidates < 0 || o.exam_candidates > 16) {
+  if (o.exam_candidates > 16) {
     return Status::InvalidArgument("--exam-candidates must be in [0, 16] (0 = no final exam)");
   }
   if (o.exam_episodes < 1 || o.exam_episodes > 1000) {
@@ -161,6 +161,11 @@ int ValidateEvery(const TrainOptions& options) {
   return options.env.continuous ? kValidateEveryContinuous : kValidateEvery;
 }
 
+int ExamCandidates(const TrainOptions& options) {
+  if (options.exam_candidates >= 0) return options.exam_candidates;
+  return options.env.continuous ? kExamCandidatesContinuous : kExamCandidates;
+}
+
 namespace {
 
 // One call of Train: the state its phases share, and one method per phase. The loop (Run)
@@ -236,7 +241,7 @@ class TrainingRun {
                     ValidationResult* v);
 
   // The final exam (see the top of train.h).
-  bool ExamOn() const { return o_.exam_candidates >= 2 && !o_.output_dir.empty(); }
+  bool ExamOn() const { return exam_candidates_ >= 2 && !o_.output_dir.empty(); }
   std::string OutputPath(const std::string& name) const;
   std::string CandidatePath(int64_t env_steps) const;
   // Keeps the latest validation's policy in candidates/ if it is among the exam_candidates
@@ -266,6 +271,7 @@ class TrainingRun {
   bool article_ = false;
   int64_t max_steps_ = 0, max_episodes_ = 0, select_steps_ = 0;
   int validate_every_ = 0;
+  int exam_candidates_ = 0;
   int log_every_ = 0;
 
   std::unique_ptr<Algorithm> algorithm_;
@@ -301,6 +307,7 @@ Status TrainingRun::Prepare() {
   log_every_ = o_.log_every >= 0 ? o_.log_every : (article_ ? 10 : 100);
   select_steps_ = SelectSteps(o_);
   validate_every_ = ValidateEvery(o_);
+  exam_candidates_ = ExamCandidates(o_);
 
   algorithm_ = MakeAlgorithm(o_);
   if (!o_.resume_from.empty()) LANDER_RETURN_IF_ERROR(RestoreFrom(resumed));
@@ -663,20 +670,20 @@ std::string TrainingRun::CandidatePath(int64_t env_steps) const {
 }
 
 void TrainingRun::KeepCandidate() {
-  const std::vector<const ValidationRow*> best = history_.BestValidations(o_.exam_candidates + 1);
+  const std::vector<const ValidationRow*> best = history_.BestValidations(exam_candidates_ + 1);
   const auto rank = std::find(best.begin(), best.end(), &history_.validations().back());
-  if (rank - best.begin() >= o_.exam_candidates) return;  // not among the candidates
+  if (rank - best.begin() >= exam_candidates_) return;  // not among the candidates
   std::error_code ec;
   std::filesystem::create_directories(OutputPath(kCandidatesDirName), ec);
   const Status saved = SaveTo(CandidatePath(history_.validations().back().env_steps));
   if (!saved.ok()) spdlog::warn("exam candidate not written: {}", saved.ToString());
-  if (static_cast<int>(best.size()) > o_.exam_candidates) {
+  if (static_cast<int>(best.size()) > exam_candidates_) {
     std::filesystem::remove(CandidatePath(best.back()->env_steps), ec);  // displaced
   }
 }
 
 void TrainingRun::FinalExam() {
-  const std::vector<const ValidationRow*> candidates = history_.BestValidations(o_.exam_candidates);
+  const std::vector<const ValidationRow*> candidates = history_.BestValidations(exam_candidates_);
   if (candidates.size() < 2) return;
   out_ << "Final exam of the " << candidates.size() << " best-validated policies, "
        << o_.exam_episodes << " deterministic and " << o_.exam_episodes

@@ -75,10 +75,12 @@ inline constexpr double kSelectUntilScore = 260;
 
 // Sampled validation episodes play other landers than the deterministic ones.
 inline constexpr uint64_t kSampledValidationSeedOffset = 5000;
-// The final exam's defaults: the three best-validated policies, 100 episodes of each mode.
-// Measured on tuning seeds 1-20 against picking by validation alone, see docs/trainer.md,
-// "Towards an agent that lands every time".
+// The final exam's defaults: the three best-validated policies, 100 episodes of each mode;
+// none for the continuous lander. Measured on tuning seeds 1-20 against picking by validation
+// alone (discrete: better picks where validation missed; continuous: no better), see
+// docs/trainer.md, "Towards an agent that lands every time".
 inline constexpr int kExamCandidates = 3;
+inline constexpr int kExamCandidatesContinuous = 0;
 inline constexpr int kExamEpisodes = 100;
 // Envs the exam plays its episodes on (each plays its share in turn): enough to amortise a
 // step's round trip, few enough that the envs' longest share ends soon after the average.
@@ -123,8 +125,9 @@ struct TrainOptions {
   int validate_sampled_episodes = 32;
   uint64_t validate_seed = 20000;
   // Best-validated policies that sit the final exam (see the top of this file); 0 or 1 = no
-  // exam, best.bin is the best-validated policy. Needs output_dir.
-  int exam_candidates = kExamCandidates;
+  // exam, best.bin is the best-validated policy; < 0 takes the variant's default
+  // (ExamCandidates). Needs output_dir.
+  int exam_candidates = -1;
   int exam_episodes = kExamEpisodes;  // of each mode, per candidate
   // Checkpoint, CSVs and plot go here; empty writes nothing.
   std::string output_dir;
@@ -168,6 +171,9 @@ int64_t SelectSteps(const TrainOptions& options);
 // Updates between validations for `options`: validate_every if >= 1, else the variant's
 // default (kValidateEvery, with env.continuous kValidateEveryContinuous).
 int ValidateEvery(const TrainOptions& options);
+// Final exam candidates for `options`: exam_candidates if >= 0, else the variant's default
+// (kExamCandidates, with env.continuous kExamCandidatesContinuous).
+int ExamCandidates(const TrainOptions& options);
 
 // INVALID_ARGUMENT for bad options. Env errors that cannot be retried, or that outlast the
 // retry timeout, are returned after a checkpoint has been saved.

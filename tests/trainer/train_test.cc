@@ -351,6 +351,10 @@ TEST(SelectionDefaultsTest, FollowThePresetAndVariantAndTheFlagsOverrideThem) {
     }
     o.validate_every = 7;
     EXPECT_EQ(ValidateEvery(o), 7) << continuous;
+    o.exam_candidates = -1;  // the final exam: the discrete lander's only
+    EXPECT_EQ(ExamCandidates(o), continuous ? 0 : 3);
+    o.exam_candidates = 5;
+    EXPECT_EQ(ExamCandidates(o), 5) << continuous;
   }
   TrainOptions article;
   article.preset = kPresetArticle;
@@ -362,6 +366,11 @@ TEST(SelectionDefaultsTest, FollowThePresetAndVariantAndTheFlagsOverrideThem) {
   const Status s = Train(o, nullptr, nullptr, nullptr, &r);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << s.ToString();
   EXPECT_NE(s.message().find("--validate-every"), std::string::npos) << s.ToString();
+  o.validate_every = -1;
+  o.exam_candidates = 17;
+  const Status too_many = Train(o, nullptr, nullptr, nullptr, &r);
+  EXPECT_EQ(too_many.code(), StatusCode::kInvalidArgument) << too_many.ToString();
+  EXPECT_NE(too_many.message().find("--exam-candidates"), std::string::npos) << too_many.ToString();
 }
 
 TEST_F(TrainTest, StopsWhenSolved) {
