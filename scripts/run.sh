@@ -50,6 +50,6 @@ policy="$run_dir/best.bin"
 solved=()
 [[ -f "$policy" ]] || { policy="$run_dir/checkpoint.bin"; solved=(--not-solved); }
 echo "run.sh: results in $run_dir (best.bin, checkpoint.bin, episodes.csv, updates.csv," \
-  "validations.csv, training.png, landing.gif)"
+  "validations.csv, exam.csv, candidates/, training.png, landing.gif)"
 bash scripts/policy-test.sh --build "$BUILD_DIR" --server "$server_addr" --checkpoint "$policy" \
   --record "$run_dir/landing.gif" "${solved[@]}"
