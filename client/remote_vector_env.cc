@@ -196,7 +196,7 @@ Status RemoteVectorEnv::Receive(VectorStep* out) {
 Status RemoteVectorEnv::Rebuild(int attempt) {
   std::shared_ptr<grpc::Channel> channel =
       resume_.reconnect ? resume_.reconnect(attempt) : channel_;
-  std::unique_ptr<Session> session = Session::Open(channel);
+  std::unique_ptr<Session> session = Session::Open(channel, resume_.reply_timeout);
   v1::SessionRequest request;
   v1::MakeRequest* make = request.mutable_make();
   wire::ToProto(spec_, make);

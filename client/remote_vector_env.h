@@ -69,6 +69,11 @@ struct ResumeOptions {
   // rebuild skip a dead one at once. With it, Create retries UNAVAILABLE as a rebuild does.
   std::function<std::shared_ptr<grpc::Channel>(int attempt)> reconnect;
   std::shared_ptr<RecoveryCounters> counters;  // may be null
+  // Bound on each reply (Session::Open), with resume on or off: a server that goes silent
+  // without closing the connection breaks the stream after it, so with resume the vector is
+  // rebuilt elsewhere and without it the call fails UNAVAILABLE instead of waiting for ever.
+  // Zero: no bound (only keepalive, if on, notices a silent peer).
+  std::chrono::milliseconds reply_timeout = std::chrono::seconds(60);
 };
 
 class RemoteVectorEnv final : public VectorEnv {

@@ -2,21 +2,117 @@
 
 #include "client/session.h"
 
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <set>
 #include <string>
+#include <thread>
 
 #include "client/wire.h"
 
 namespace lander {
+namespace {
 
-Session::Session(const std::shared_ptr<grpc::Channel>& channel)
-    : stub_(v1::LanderService::NewStub(channel)) {
+using Clock = std::chrono::steady_clock;
+
+// Cancels the calls of blocking reads that outlast their deadline. One thread for the
+// process, started on first use, asleep until the earliest armed deadline. Thread-safe.
+class ReplyWatchdog {
+ public:
+  static ReplyWatchdog& Get() {
+    static ReplyWatchdog watchdog;
+    return watchdog;
+  }
+
+  // Until Disarm(ticket), `context` is cancelled once `deadline` passes.
+  uint64_t Arm(grpc::ClientContext* context, Clock::time_point deadline) {
+    std::lock_guard<std::mutex> lock(mu_);
+    const uint64_t ticket = next_ticket_++;
+    armed_.emplace(ticket, Armed{context, deadline});
+    if (deadline < wake_at_) cv_.notify_one();
+    return ticket;
+  }
+  // True if the call was cancelled. Once this returns the watchdog no longer touches it.
+  bool Disarm(uint64_t ticket) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (armed_.erase(ticket) > 0) return false;
+    return fired_.erase(ticket) > 0;
+  }
+
+  ~ReplyWatchdog() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_one();
+    thread_.join();
+  }
+
+ private:
+  struct Armed {
+    grpc::ClientContext* context;
+    Clock::time_point deadline;
+  };
+
+  ReplyWatchdog() : thread_([this] { Run(); }) {}
+
+  void Run() {
+    std::unique_lock<std::mutex> lock(mu_);
+    while (!stop_) {
+      const Clock::time_point now = Clock::now();
+      wake_at_ = Clock::time_point::max();
+      for (auto it = armed_.begin(); it != armed_.end();) {
+        if (it->second.deadline <= now) {
+          it->second.context->TryCancel();  // thread-safe; the reader returns false
+          fired_.insert(it->first);
+          it = armed_.erase(it);
+        } else {
+          wake_at_ = std::min(wake_at_, it->second.deadline);
+          ++it;
+        }
+      }
+      if (wake_at_ == Clock::time_point::max()) {
+        cv_.wait(lock);
+      } else {
+        cv_.wait_until(lock, wake_at_);
+      }
+    }
+  }
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::map<uint64_t, Armed> armed_;
+  std::set<uint64_t> fired_;
+  Clock::time_point wake_at_ = Clock::time_point::max();
+  uint64_t next_ticket_ = 1;
+  bool stop_ = false;
+  std::thread thread_;  // last: starts once the rest is built
+};
+
+}  // namespace
+
+Session::Session(const std::shared_ptr<grpc::Channel>& channel,
+                 std::chrono::milliseconds reply_timeout)
+    : stub_(v1::LanderService::NewStub(channel)), reply_timeout_(reply_timeout) {
   // The initial metadata rides on the first request instead of costing a separate write.
   context_.set_initial_metadata_corked(true);
   stream_ = stub_->Session(&context_);
 }
 
-std::unique_ptr<Session> Session::Open(const std::shared_ptr<grpc::Channel>& channel) {
-  return std::make_unique<Session>(channel);
+std::unique_ptr<Session> Session::Open(const std::shared_ptr<grpc::Channel>& channel,
+                                       std::chrono::milliseconds reply_timeout) {
+  return std::make_unique<Session>(channel, reply_timeout);
+}
+
+template <typename Io>
+bool Session::WithinReplyTimeout(Io io) {
+  if (reply_timeout_.count() <= 0) return io();
+  ReplyWatchdog& watchdog = ReplyWatchdog::Get();
+  const uint64_t ticket = watchdog.Arm(&context_, Clock::now() + reply_timeout_);
+  const bool ok = io();
+  if (watchdog.Disarm(ticket)) timed_out_ = true;
+  return ok && !timed_out_;
 }
 
 Session::~Session() { (void)Finish(); }
@@ -38,7 +134,9 @@ Status Session::Receive(v1::SessionResponse* response) {
   if (pending_ == 0) {
     return Status::FailedPrecondition("Receive called with no request pending on the session");
   }
-  if (!stream_->Read(response)) return Break("waiting for a reply");
+  if (!WithinReplyTimeout([&] { return stream_->Read(response); })) {
+    return Break("waiting for a reply");
+  }
   --pending_;
   answered_any_ = true;
   switch (response->response_case()) {
@@ -61,14 +159,17 @@ Status Session::Break(const char* during) {
   const std::string detail =
       status.error_message().empty() ? "the server ended the stream" : status.error_message();
   std::string what;
-  if (!answered_any_) {
+  if (timed_out_) {
+    what = "no reply from " + peer + " within " + std::to_string(reply_timeout_.count()) +
+           " ms (a silent connection or a stuck server): the session stream was cancelled";
+  } else if (!answered_any_) {
     what = "cannot open a session with " + peer + ": " + detail;
   } else {
     what = "session stream to " + peer + " broke while " + during + " (" +
            std::to_string(unanswered) + " request(s) unanswered): " + detail;
   }
   const auto code = status.error_code();
-  if (code == grpc::StatusCode::OK || code == grpc::StatusCode::CANCELLED ||
+  if (timed_out_ || code == grpc::StatusCode::OK || code == grpc::StatusCode::CANCELLED ||
       code == grpc::StatusCode::UNAVAILABLE) {
     if (answered_any_) what += "; the session's envs are gone, make new ones";
     broken_ = Status::Unavailable(std::move(what));
@@ -81,14 +182,18 @@ Status Session::Break(const char* during) {
 Status Session::Finish() {
   if (finished_) return broken_;
   finished_ = true;
-  if (!writes_done_) {
-    writes_done_ = true;
-    stream_->WritesDone();
-  }
-  // Replies still in flight must be read before the final status can arrive.
-  v1::SessionResponse discard;
-  while (stream_->Read(&discard)) {
-  }
+  // Replies still in flight must be read before the final status can arrive; a silent peer
+  // gets the reply timeout for all of it.
+  (void)WithinReplyTimeout([&] {
+    if (!writes_done_) {
+      writes_done_ = true;
+      stream_->WritesDone();
+    }
+    v1::SessionResponse discard;
+    while (stream_->Read(&discard)) {
+    }
+    return true;
+  });
   pending_ = 0;
   const grpc::Status status = stream_->Finish();
   if (!status.ok()) broken_ = wire::FromGrpc(status);

@@ -22,6 +22,7 @@
 #include <grpcpp/client_context.h>
 #include <grpcpp/support/sync_stream.h>
 
+#include <chrono>
 #include <memory>
 #include <string>
 
@@ -33,9 +34,15 @@ namespace lander {
 class Session {
  public:
   // Opens the stream. Does not wait for the server: a server that cannot be reached shows as
-  // UNAVAILABLE from the first Send or Receive.
-  static std::unique_ptr<Session> Open(const std::shared_ptr<grpc::Channel>& channel);
-  explicit Session(const std::shared_ptr<grpc::Channel>& channel);  // as Open
+  // UNAVAILABLE from the first Send or Receive. A `reply_timeout` above zero bounds every
+  // Receive (and Finish's drain): a reply that has not come by then cancels the stream, which
+  // breaks as UNAVAILABLE saying so. That is how a silent peer (a frozen host, a connection
+  // that swallows bytes without closing) is noticed with keepalive off; it costs a mutex and a
+  // map entry per Receive on a process-wide watchdog thread.
+  static std::unique_ptr<Session> Open(const std::shared_ptr<grpc::Channel>& channel,
+                                       std::chrono::milliseconds reply_timeout = {});
+  explicit Session(const std::shared_ptr<grpc::Channel>& channel,
+                   std::chrono::milliseconds reply_timeout = {});  // as Open
 
   // Half-closes, drains and finishes the stream if that has not happened (Finish), so that
   // the server frees the session's envs at once.
@@ -50,9 +57,9 @@ class Session {
 
   // Blocks for the response to the oldest unanswered request. OK with `response` filled, or
   // the in-band error of that request, or the sticky stream error. FAILED_PRECONDITION if
-  // nothing is pending. There is no per-request deadline: a server that dies is seen at once
-  // (its connection closes), but a peer that vanishes without closing the connection is only
-  // detected with keepalive on (ChannelConfig::keepalive_ms).
+  // nothing is pending. A server that dies is seen at once (its connection closes); a peer
+  // that vanishes without closing the connection is seen after the reply timeout (Open), or
+  // with keepalive on (ChannelConfig::keepalive_ms), and otherwise never.
   Status Receive(v1::SessionResponse* response);
 
   // Requests sent whose responses have not been received.
@@ -73,11 +80,16 @@ class Session {
  private:
   // Collects the final status of a stream that failed a read or write and makes it sticky.
   Status Break(const char* during);
+  // Runs `io` (a blocking read or drain) under the reply timeout, if any; notes a timeout.
+  template <typename Io>
+  bool WithinReplyTimeout(Io io);
 
   std::unique_ptr<v1::LanderService::Stub> stub_;
   grpc::ClientContext context_;
   std::unique_ptr<grpc::ClientReaderWriter<v1::SessionRequest, v1::SessionResponse>> stream_;
   std::string peer_target_;
+  const std::chrono::milliseconds reply_timeout_;
+  bool timed_out_ = false;  // the watchdog cancelled the stream
   int pending_ = 0;
   bool writes_done_ = false;
   bool finished_ = false;

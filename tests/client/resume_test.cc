@@ -160,5 +160,46 @@ TEST_F(ResumeTest, FaultNoRebuildCanCureSurfacesWithinTheTimeout) {
   EXPECT_EQ(counters_->failures.load(), 1);
 }
 
+// A server that stops answering without closing its connections (SIGSTOP: a frozen host, or a
+// link that swallows bytes) is noticed after the reply timeout, and the vector moves to the
+// other replica unseen: without the timeout the step would wait for ever (keepalive is off).
+TEST_F(ResumeTest, SilentServerIsLeftAfterTheReplyTimeout) {
+  resume_.reply_timeout = std::chrono::milliseconds(500);
+  std::unique_ptr<RemoteVectorEnv> remote;
+  std::unique_ptr<LocalVectorEnv> local;
+  MakePair(Spec(AutoresetMode::kNextStep), &remote, &local);
+  const auto start = std::chrono::steady_clock::now();
+  StepAlongside(remote.get(), local.get(), 120, 50, [&] { servers_[0]->Signal(SIGSTOP); });
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  EXPECT_EQ(remote->rebuilds(), 1);
+  EXPECT_NE(remote->peer().find(addresses_[1].substr(addresses_[1].rfind(':'))), std::string::npos)
+      << remote->peer();
+  EXPECT_EQ(counters_->failures.load(), 0);
+  remote.reset();
+  servers_[0]->Signal(SIGKILL);  // a stopped process would sit out SIGTERM's grace period
+  EXPECT_TRUE(servers_[0]->Wait(std::chrono::seconds(10)).has_value());
+}
+
+// Without resume the silent server's call fails, UNAVAILABLE and saying why, within the reply
+// timeout instead of hanging.
+TEST_F(ResumeTest, SilentServerWithoutResumeFailsWithinTheReplyTimeout) {
+  resume_.enabled = false;
+  resume_.reply_timeout = std::chrono::milliseconds(500);
+  std::unique_ptr<RemoteVectorEnv> remote;
+  std::unique_ptr<LocalVectorEnv> local;
+  MakePair(Spec(AutoresetMode::kNextStep), &remote, &local);
+  servers_[0]->Signal(SIGSTOP);
+  VectorStep r;
+  const auto start = std::chrono::steady_clock::now();
+  const Status s = remote->StepDiscrete(std::vector<int32_t>{0, 0, 0}, &r);
+  EXPECT_EQ(s.code(), StatusCode::kUnavailable) << s.ToString();
+  EXPECT_NE(s.message().find("no reply from"), std::string::npos) << s.ToString();
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  remote.reset();  // its close is bounded by the same timeout
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(8));
+  servers_[0]->Signal(SIGKILL);
+  EXPECT_TRUE(servers_[0]->Wait(std::chrono::seconds(10)).has_value());
+}
+
 }  // namespace
 }  // namespace lander::testing
