@@ -159,7 +159,7 @@ Status Validate(ActorCritic& agent, uint64_t seed, bool deterministic, int episo
       }
     }
   }
-  std::vector<double> returns;  // env by env, so the sums run in one order whatever the timing
+  std::vector<double> returns;  // env by env: one fixed order (with one episode each, env order)
   returns.reserve(episodes);
   for (const std::vector<double>& r : returns_of) returns.insert(returns.end(), r.begin(), r.end());
   static_cast<ReturnStats&>(*result) = SummarizeReturns(returns);

@@ -68,10 +68,8 @@ nlohmann::json History::ToJson() const {
 }
 
 const ValidationRow* History::BestValidation() const {
-  const auto best = std::max_element(
-      validations_.begin(), validations_.end(),
-      [](const ValidationRow& a, const ValidationRow& b) { return a.score() < b.score(); });
-  return best == validations_.end() ? nullptr : &*best;
+  const std::vector<const ValidationRow*> best = BestValidations(1);
+  return best.empty() ? nullptr : best.front();
 }
 
 std::vector<const ValidationRow*> History::BestValidations(int k) const {

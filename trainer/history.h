@@ -39,6 +39,12 @@ struct UpdateRow {
   UpdateStats stats;
 };
 
+// What selection ranks policies by, a validation's as the final exam's: the mean of the
+// deterministic and the sampled means.
+inline double SelectionScore(double deterministic_mean, double sampled_mean) {
+  return (deterministic_mean + sampled_mean) / 2;
+}
+
 // One validation of the policy during the selection phase (see TrainOptions::select_steps):
 // its deterministic episodes and, if the run validates sampled episodes too, those.
 struct ValidationRow {
@@ -51,9 +57,9 @@ struct ValidationRow {
   double sampled_mean = 0;
   double sampled_min = 0;
   int sampled_landed = 0;  // sampled episodes with a return >= 200
-  // What selection ranks by: the mean of the deterministic and the sampled mean (the
-  // deterministic mean alone without sampled episodes).
-  double score() const { return sampled_episodes > 0 ? (mean + sampled_mean) / 2 : mean; }
+  // What selection ranks by: SelectionScore (the deterministic mean alone without sampled
+  // episodes).
+  double score() const { return sampled_episodes > 0 ? SelectionScore(mean, sampled_mean) : mean; }
 };
 
 class History {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <thread>
 
@@ -92,7 +93,7 @@ struct ExamMark {
   double validation_score = 0;
   int episodes = 0;  // of each mode
   ValidationResult deterministic, sampled;
-  double score() const { return (deterministic.mean + sampled.mean) / 2; }
+  double score() const { return SelectionScore(deterministic.mean, sampled.mean); }
 };
 
 // exam.csv: one row per candidate in the order examined (best-validated first).
@@ -239,6 +240,12 @@ class TrainingRun {
   // `episodes` episodes of `agent` on `envs` envs made for the purpose, seeded from `seed`.
   Status ValidateOn(ActorCritic& agent, int envs, int episodes, uint64_t seed, bool deterministic,
                     ValidationResult* v);
+  // Deterministic episodes from `seed`, then (unless sampled_episodes is 0) sampled ones on
+  // landers of their own (kSampledValidationSeedOffset further), each mode on
+  // min(its episodes, max_envs) envs: a validation, or one candidate's exam.
+  Status ValidateBothModes(ActorCritic& agent, int deterministic_episodes, int sampled_episodes,
+                           int max_envs, uint64_t seed, ValidationResult* deterministic,
+                           ValidationResult* sampled);
 
   // The final exam (see the top of train.h).
   bool ExamOn() const { return exam_candidates_ >= 2 && !o_.output_dir.empty(); }
@@ -597,21 +604,18 @@ void TrainingRun::MaybeValidate() {
 // best.bin that cannot be written is warned about, as checkpoints are.
 Status TrainingRun::ValidateAndKeepBest() {
   ValidationRow row{.env_steps = env_steps_, .updates = updates_};
-  ValidationResult v;
-  ActorCritic& agent = algorithm_->agent();
+  ValidationResult d, s;
   LANDER_RETURN_IF_ERROR(
-      ValidateOn(agent, o_.validate_episodes, o_.validate_episodes, o_.validate_seed, true, &v));
-  row.mean = v.mean;
-  row.stddev = v.stddev;
-  row.min = v.min;
+      ValidateBothModes(algorithm_->agent(), o_.validate_episodes, o_.validate_sampled_episodes,
+                        std::numeric_limits<int>::max(), o_.validate_seed, &d, &s));
+  row.mean = d.mean;
+  row.stddev = d.stddev;
+  row.min = d.min;
   if (o_.validate_sampled_episodes > 0) {
-    LANDER_RETURN_IF_ERROR(ValidateOn(agent, o_.validate_sampled_episodes,
-                                      o_.validate_sampled_episodes,
-                                      o_.validate_seed + kSampledValidationSeedOffset, false, &v));
     row.sampled_episodes = o_.validate_sampled_episodes;
-    row.sampled_mean = v.mean;
-    row.sampled_min = v.min;
-    row.sampled_landed = v.landed;
+    row.sampled_mean = s.mean;
+    row.sampled_min = s.min;
+    row.sampled_landed = s.landed;
   }
   const ValidationRow* before = history_.BestValidation();
   const bool best = before == nullptr || row.score() > before->score();
@@ -657,6 +661,16 @@ Status TrainingRun::ValidateOn(ActorCritic& agent, int envs, int episodes, uint6
   LANDER_RETURN_IF_ERROR(Validate(agent, seed, deterministic, episodes, validation_env.get(), v));
   result_->validation_env_steps += v->env_steps;
   return Status::Ok();
+}
+
+Status TrainingRun::ValidateBothModes(ActorCritic& agent, int deterministic_episodes,
+                                      int sampled_episodes, int max_envs, uint64_t seed,
+                                      ValidationResult* deterministic, ValidationResult* sampled) {
+  LANDER_RETURN_IF_ERROR(ValidateOn(agent, std::min(deterministic_episodes, max_envs),
+                                    deterministic_episodes, seed, true, deterministic));
+  if (sampled_episodes == 0) return Status::Ok();
+  return ValidateOn(agent, std::min(sampled_episodes, max_envs), sampled_episodes,
+                    seed + kSampledValidationSeedOffset, false, sampled);
 }
 
 std::string TrainingRun::OutputPath(const std::string& name) const {
@@ -743,12 +757,9 @@ Status TrainingRun::Examine(const ValidationRow& candidate, Checkpoint* policy, 
   mark->updates = candidate.updates;
   mark->validation_score = candidate.score();
   mark->episodes = o_.exam_episodes;
-  const int envs = std::min(o_.exam_episodes, kExamEnvs);
-  const uint64_t seed = o_.validate_seed + kExamSeedOffset;
-  LANDER_RETURN_IF_ERROR(
-      ValidateOn(*agent, envs, o_.exam_episodes, seed, true, &mark->deterministic));
-  return ValidateOn(*agent, envs, o_.exam_episodes, seed + kSampledValidationSeedOffset, false,
-                    &mark->sampled);
+  return ValidateBothModes(*agent, o_.exam_episodes, o_.exam_episodes, kExamEnvs,
+                           o_.validate_seed + kExamSeedOffset, &mark->deterministic,
+                           &mark->sampled);
 }
 
 // Writes the whole state (settings, counters, history, the algorithm's tensors) atomically.
