@@ -31,6 +31,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
+using std::chrono::seconds;
 
 double Metric(const ServerProcess& server, const std::string& series) {
   std::string text;
@@ -167,10 +168,13 @@ TEST(ServerLifecycleTest, HealthAndReflectionNeedNoToken) {
 }
 
 TEST(ServerLifecycleTest, LeasedVectorsAreReclaimedWhenIdle) {
-  auto server = StartServerOrDie({"--lease-timeout", "0.4"});
+  // A lease long enough that a busy vector's 50 ms steps stay well inside it even on a
+  // loaded machine (sanitizer builds, parallel tests).
+  auto server = StartServerOrDie({"--lease-timeout", "1"});
   auto stub = NewStub(server->grpc_address());
   uint64_t idle = 0;
   uint64_t busy = 0;
+  const auto idle_made = Clock::now();  // no later than `idle`'s last use
   ASSERT_TRUE(UnaryMake(stub.get(), "c", MakeRequestFor(3, 1), &idle).ok());
   ASSERT_TRUE(UnaryMake(stub.get(), "c", MakeRequestFor(2, 2), &busy).ok());
   ASSERT_TRUE(UnaryReset(stub.get(), "c", busy).ok());
@@ -179,12 +183,22 @@ TEST(ServerLifecycleTest, LeasedVectorsAreReclaimedWhenIdle) {
   ASSERT_TRUE(made.has_make());
   EXPECT_EQ(Metric(*server, "lander_envs_live"), 9.0);
 
-  // Keep `busy` in use for three lease periods while `idle` and the session vector sit.
-  const auto until = Clock::now() + milliseconds(1200);
+  // Keep `busy` in use while `idle` and the session vector sit, until the reaper has taken
+  // `idle` (at least one lease period; at most 30 s, so a reaper that never runs fails here
+  // rather than hanging), then one lease period more, so that the session vector has had its
+  // chance to be wrongly reclaimed too.
+  auto until = Clock::now() + seconds(30);
+  bool reclaimed = false;
   while (Clock::now() < until) {
     ASSERT_TRUE(UnaryStep(stub.get(), "c", DiscreteStep(busy, {0, 0})).ok());
     std::this_thread::sleep_for(milliseconds(50));
+    if (!reclaimed && Metric(*server, "lander_envs_reclaimed_total") >= 3.0) {
+      reclaimed = true;
+      EXPECT_GE(Clock::now() - idle_made, seconds(1)) << "reclaimed before its lease expired";
+      until = Clock::now() + seconds(1);
+    }
   }
+  ASSERT_TRUE(reclaimed) << "the idle vector was not reclaimed within 30 s";
   grpc::Status status = UnaryReset(stub.get(), "c", idle);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_NE(status.error_message().find("lease"), std::string::npos) << status.error_message();
