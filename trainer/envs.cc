@@ -153,6 +153,8 @@ class RemoteEnvFactory final : public EnvFactory {
       resume.enabled = config_.resume;
       resume.timeout =
           std::chrono::milliseconds(static_cast<int64_t>(config_.resume_timeout_seconds * 1000.0));
+      resume.reply_timeout =
+          std::chrono::milliseconds(static_cast<int64_t>(config_.reply_timeout_seconds * 1000.0));
       resume.counters = counters_;
       // A rebuild's attempt a goes to slot k + a: the same server first (it may be back, or
       // a list with failover), then the next ones, so a dead replica costs one attempt.

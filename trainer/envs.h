@@ -64,6 +64,9 @@ struct RemoteEnvConfig {
   bool resume = true;
   // Bound on one rebuild, retries included; past it the fault reaches the training loop.
   double resume_timeout_seconds = 30;
+  // Bound on the wait for each reply of a stream (a frozen host or a black-holed link); past
+  // it the stream counts as broken. 0 = no bound.
+  double reply_timeout_seconds = 60;
 };
 
 std::unique_ptr<EnvFactory> MakeRemoteEnvFactory(const RemoteEnvConfig& config);

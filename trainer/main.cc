@@ -49,6 +49,7 @@ struct EnvSourceFlags {
   int streams = 0;
   bool round_robin = false;
   bool no_resume = false;
+  double reply_timeout_seconds = 60;
   bool local = false;
   int local_threads = 0;
   lander::SecurityFiles security;
@@ -67,6 +68,11 @@ struct EnvSourceFlags {
     app->add_flag("--no-resume", no_resume,
                   "do not journal the remote envs: a server fault costs the rollout in progress "
                   "(the envs are re-made) instead of a rebuild on the same or another server");
+    app->add_option("--reply-timeout", reply_timeout_seconds,
+                    "seconds to wait for a server's reply before the stream counts as broken (a "
+                    "frozen host: rebuilt elsewhere with resume on); 0 = wait for ever")
+        ->check(lander::cli::Between(0.0, 86400.0))
+        ->capture_default_str();
     app->add_flag("--local", local, "simulate in-process instead of using a server");
     app->add_option("--local-threads", local_threads, "threads for --local (0 = one per core)")
         ->check(lander::cli::Between(0, 1024));
@@ -84,6 +90,7 @@ struct EnvSourceFlags {
     config.streams = streams;
     config.round_robin = round_robin;
     config.resume = !no_resume;
+    config.reply_timeout_seconds = reply_timeout_seconds;
     *out = MakeRemoteEnvFactory(config);
     return Status::Ok();
   }

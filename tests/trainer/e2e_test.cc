@@ -324,6 +324,31 @@ TEST_F(TrainerE2eTest, CliTrainsEvaluatesAndResumes) {
       << ReadFile(dir_ / "corrupt.out.err");
 }
 
+// --reply-timeout reaches the envs: when the server stops answering mid-run without closing
+// its connection (SIGSTOP: a frozen host), eval fails within seconds, saying why, instead of
+// waiting for the default 60 s (or for ever with 0).
+TEST_F(TrainerE2eTest, EvalLeavesAFrozenServerAfterTheReplyTimeout) {
+  TrainOptions o = Tiny(1);
+  o.output_dir = (dir_ / "run").string();
+  auto local = MakeLocalEnvFactory(1);
+  TrainResult trained;
+  ASSERT_TRUE(Train(o, local.get(), nullptr, nullptr, &trained).ok());
+  Child child(Cli({"eval", "--server", server_->grpc_address(), "--checkpoint",
+                   (dir_ / "run" / "checkpoint.bin").string(), "--episodes", "100000",
+                   "--no-resume", "--reply-timeout", "0.5"}),
+              dir_ / "eval.out");
+  ASSERT_TRUE(WaitFor(
+      [&] { return ReadFile(dir_ / "eval.out").find("Test Episode 1,") != std::string::npos; },
+      std::chrono::seconds(60)));
+  server_->Signal(SIGSTOP);
+  const auto stopped = std::chrono::steady_clock::now();
+  EXPECT_EQ(child.Wait(), 1);
+  EXPECT_LT(std::chrono::steady_clock::now() - stopped, std::chrono::seconds(10));
+  EXPECT_NE(ReadFile(dir_ / "eval.out.err").find("no reply from"), std::string::npos)
+      << ReadFile(dir_ / "eval.out.err");
+  server_->Signal(SIGKILL);  // a stopped process would sit out SIGTERM's grace period
+}
+
 // The main job's ending (scripts/run.sh runs scripts/policy-test.sh), on a tiny checkpoint: the
 // article's 10 sampled test episodes, a summary per mode naming the mode and the episodes
 // >= 200, and a last line whose verdict follows from the sampled summary.
