@@ -7,6 +7,7 @@ Thread-safety: one thread at a time per Session (gRPC's own thread drains the re
 the module's watchdog thread only cancels a stream whose reply is overdue).
 """
 
+import os
 import queue
 import threading
 import time
@@ -45,6 +46,13 @@ class _Watchdog:
                                                 daemon=True)
                 self._thread.start()
 
+    def after_fork_in_child(self):
+        """The thread does not survive fork(), and the parent's sessions are not the child's:
+        start afresh, so that the child's first timed session starts its own thread."""
+        self._sessions = weakref.WeakSet()
+        self._lock = threading.Lock()
+        self._thread = None
+
     def _run(self):
         while True:
             time.sleep(self.TICK)
@@ -56,6 +64,7 @@ class _Watchdog:
 
 
 _WATCHDOG = _Watchdog()
+os.register_at_fork(after_in_child=_WATCHDOG.after_fork_in_child)
 
 
 class Session:

@@ -6,6 +6,8 @@ undisturbed run's element by element, in every autoreset mode, both step transpo
 continuous lander, RemoteEnv and the SB3 adapter. And what must not be cured: resume=False,
 a refused rebuild (the fallback), a NOT_FOUND on a live server."""
 
+import os
+import threading
 import time
 import unittest
 
@@ -13,6 +15,7 @@ import grpc
 import numpy as np
 
 import lander_client as lc
+from lander_client import _session
 from lander_client import lander_pb2 as pb
 from lander_test_server import CuttableProxy, Replica, address_list
 
@@ -217,6 +220,37 @@ class BlackholeTest(unittest.TestCase):
                     self.assertLess(time.monotonic() - start, 5, transport)
         finally:
             proxy.close()
+
+
+class _Overdue:
+    """A stand-in session whose reply is overdue until the watchdog expires it."""
+
+    def __init__(self, due):
+        self.due = due
+        self.expired = threading.Event()
+
+    def overdue(self, now):
+        return self.due and not self.expired.is_set()
+
+    def expire(self, now):
+        self.expired.set()
+
+
+class WatchdogForkTest(unittest.TestCase):
+    """A process forked after its parent's watchdog thread started (multiprocessing's fork
+    start method, a forking server) still gets its own: the child's reply timeouts fire."""
+
+    def test_the_child_of_a_fork_has_a_watchdog(self):
+        parent_session = _Overdue(due=False)
+        _session._WATCHDOG.watch(parent_session)  # the parent's thread is running
+        pid = os.fork()
+        if pid == 0:  # the child: only Python-level work, then _exit
+            child_session = _Overdue(due=True)
+            _session._WATCHDOG.watch(child_session)
+            os._exit(0 if child_session.expired.wait(timeout=5) else 1)
+        _, status = os.waitpid(pid, 0)
+        self.assertEqual(os.waitstatus_to_exitcode(status), 0,
+                         "the child's overdue session was never expired")
 
 
 class DrainTest(unittest.TestCase):
