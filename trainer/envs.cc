@@ -13,6 +13,11 @@
 namespace lander::trainer {
 namespace {
 
+// The config's timeouts are seconds (flags); ResumeOptions takes whole milliseconds.
+std::chrono::milliseconds ToMillis(double seconds) {
+  return std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000.0));
+}
+
 VectorEnvSpec SameStepSpec(const EnvOptions& options, int num_envs) {
   VectorEnvSpec spec;
   spec.options = options;
@@ -151,10 +156,8 @@ class RemoteEnvFactory final : public EnvFactory {
       const int n = num_envs / streams + (k < num_envs % streams ? 1 : 0);
       ResumeOptions resume;
       resume.enabled = config_.resume;
-      resume.timeout =
-          std::chrono::milliseconds(static_cast<int64_t>(config_.resume_timeout_seconds * 1000.0));
-      resume.reply_timeout =
-          std::chrono::milliseconds(static_cast<int64_t>(config_.reply_timeout_seconds * 1000.0));
+      resume.timeout = ToMillis(config_.resume_timeout_seconds);
+      resume.reply_timeout = ToMillis(config_.reply_timeout_seconds);
       resume.counters = counters_;
       // A rebuild's attempt a goes to slot k + a: the same server first (it may be back, or
       // a list with failover), then the next ones, so a dead replica costs one attempt.
