@@ -124,7 +124,12 @@ Status Session::Send(const v1::SessionRequest& request, bool last_of_burst) {
   }
   grpc::WriteOptions options;
   if (!last_of_burst) options.set_buffer_hint();
-  if (!stream_->Write(request, options)) return Break("sending a request");
+  // A write blocks while the transport cannot take it: before the first one, until the
+  // connection is up (gRPC's own connect timeout is 20 s); later, while a stuck peer's flow
+  // control window is full. The reply timeout bounds both.
+  if (!WithinReplyTimeout([&] { return stream_->Write(request, options); })) {
+    return Break("sending a request");
+  }
   ++pending_;
   return Status::Ok();
 }

@@ -35,10 +35,12 @@ class Session {
  public:
   // Opens the stream. Does not wait for the server: a server that cannot be reached shows as
   // UNAVAILABLE from the first Send or Receive. A `reply_timeout` above zero bounds every
-  // Receive (and Finish's drain): a reply that has not come by then cancels the stream, which
-  // breaks as UNAVAILABLE saying so. That is how a silent peer (a frozen host, a connection
-  // that swallows bytes without closing) is noticed with keepalive off; it costs a mutex and a
-  // map entry per Receive on a process-wide watchdog thread.
+  // Send and Receive (and Finish's drain): a write the transport has not taken, or a reply
+  // that has not come, by then cancels the stream, which breaks as UNAVAILABLE saying so.
+  // That is how a silent peer (a frozen host, a connection that swallows bytes without
+  // closing, a server that accepts TCP but never completes the HTTP/2 handshake) is noticed
+  // with keepalive off; it costs a mutex and a map entry per call on a process-wide watchdog
+  // thread.
   static std::unique_ptr<Session> Open(const std::shared_ptr<grpc::Channel>& channel,
                                        std::chrono::milliseconds reply_timeout = {});
   explicit Session(const std::shared_ptr<grpc::Channel>& channel,

@@ -169,7 +169,7 @@ TEST_F(ResumeTest, SilentServerIsLeftAfterTheReplyTimeout) {
   std::unique_ptr<LocalVectorEnv> local;
   MakePair(Spec(AutoresetMode::kNextStep), &remote, &local);
   const auto start = std::chrono::steady_clock::now();
-  StepAlongside(remote.get(), local.get(), 120, 50, [&] { servers_[0]->Signal(SIGSTOP); });
+  StepAlongside(remote.get(), local.get(), 120, 50, [&] { servers_[0]->Freeze(); });
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
   EXPECT_EQ(remote->rebuilds(), 1);
   EXPECT_NE(remote->peer().find(addresses_[1].substr(addresses_[1].rfind(':'))), std::string::npos)
@@ -188,7 +188,7 @@ TEST_F(ResumeTest, SilentServerWithoutResumeFailsWithinTheReplyTimeout) {
   std::unique_ptr<RemoteVectorEnv> remote;
   std::unique_ptr<LocalVectorEnv> local;
   MakePair(Spec(AutoresetMode::kNextStep), &remote, &local);
-  servers_[0]->Signal(SIGSTOP);
+  servers_[0]->Freeze();
   VectorStep r;
   const auto start = std::chrono::steady_clock::now();
   const Status s = remote->StepDiscrete(std::vector<int32_t>{0, 0, 0}, &r);
@@ -197,6 +197,33 @@ TEST_F(ResumeTest, SilentServerWithoutResumeFailsWithinTheReplyTimeout) {
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
   remote.reset();  // its close is bounded by the same timeout
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(8));
+  servers_[0]->Signal(SIGKILL);
+  EXPECT_TRUE(servers_[0]->Wait(std::chrono::seconds(10)).has_value());
+}
+
+// A replica frozen before the vector is made (it accepts TCP, the kernel does that, but never
+// completes the HTTP/2 handshake) is left after the reply timeout too, not after gRPC's own
+// 20 s connect timeout: with resume the vector is made on the other replica, without it
+// Create fails saying why.
+TEST_F(ResumeTest, ReplicaFrozenBeforeConnectIsLeftAfterTheReplyTimeout) {
+  servers_[0]->Freeze();
+  resume_.reply_timeout = std::chrono::milliseconds(500);
+  const VectorEnvSpec spec = Spec(AutoresetMode::kNextStep);
+  auto start = std::chrono::steady_clock::now();
+  std::unique_ptr<RemoteVectorEnv> remote;
+  const Status made = RemoteVectorEnv::Create(resume_.reconnect(0), spec, resume_, &remote);
+  ASSERT_TRUE(made.ok()) << made.ToString();
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  EXPECT_NE(remote->peer().find(addresses_[1].substr(addresses_[1].rfind(':'))), std::string::npos)
+      << remote->peer();
+  remote.reset();
+
+  resume_.enabled = false;
+  start = std::chrono::steady_clock::now();
+  const Status refused = RemoteVectorEnv::Create(resume_.reconnect(0), spec, resume_, &remote);
+  EXPECT_EQ(refused.code(), StatusCode::kUnavailable) << refused.ToString();
+  EXPECT_NE(refused.message().find("no reply from"), std::string::npos) << refused.ToString();
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
   servers_[0]->Signal(SIGKILL);
   EXPECT_TRUE(servers_[0]->Wait(std::chrono::seconds(10)).has_value());
 }

@@ -149,6 +149,20 @@ void ServerProcess::Signal(int signal) {
   if (running() && pid_ > 0) kill(pid_, signal);
 }
 
+void ServerProcess::Freeze() {
+  if (!running() || pid_ <= 0) return;
+  kill(pid_, SIGSTOP);
+  // The stop is reported once the whole thread group has stopped. A server that exited
+  // instead is reaped here, so its status is kept for Wait.
+  int wait_status = 0;
+  pid_t r;
+  while ((r = waitpid(pid_, &wait_status, WUNTRACED)) < 0 && errno == EINTR) {
+  }
+  if (r != pid_) return;
+  if (WIFEXITED(wait_status)) exit_status_ = WEXITSTATUS(wait_status);
+  if (WIFSIGNALED(wait_status)) exit_status_ = -WTERMSIG(wait_status);
+}
+
 std::optional<int> ServerProcess::Wait(std::chrono::milliseconds timeout) {
   if (exit_status_.has_value()) return exit_status_;
   const auto deadline = Clock::now() + timeout;

@@ -60,6 +60,10 @@ class ServerProcess {
 
   // Sends `signal` to the server (no-op once it has been reaped).
   void Signal(int signal);
+  // SIGSTOP, returning once every thread of the server has stopped: kill() alone returns
+  // before a thread busy on another core has, and a request sent in between may still be
+  // answered. SIGCONT or SIGKILL ends it.
+  void Freeze();
   // Waits for the server to exit and reaps it. Returns its exit code (0..255), or -N if it
   // was killed by signal N; nullopt if it is still running after `timeout`.
   std::optional<int> Wait(std::chrono::milliseconds timeout);

@@ -340,7 +340,7 @@ TEST_F(TrainerE2eTest, EvalLeavesAFrozenServerAfterTheReplyTimeout) {
   ASSERT_TRUE(WaitFor(
       [&] { return ReadFile(dir_ / "eval.out").find("Test Episode 1,") != std::string::npos; },
       std::chrono::seconds(60)));
-  server_->Signal(SIGSTOP);
+  server_->Freeze();
   const auto stopped = std::chrono::steady_clock::now();
   EXPECT_EQ(child.Wait(), 1);
   EXPECT_LT(std::chrono::steady_clock::now() - stopped, std::chrono::seconds(10));
