@@ -257,7 +257,7 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", flags.log_level, "Log level on stderr")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = lander::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   // spdlog's default logger writes to stdout, which carries only the ready line.
   auto logger = spdlog::stderr_color_mt("lander-server");

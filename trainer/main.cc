@@ -437,13 +437,8 @@ int main(int argc, char** argv) {
   compare->add_option("a", compare_a, "checkpoint")->check(CLI::ExistingFile)->required();
   compare->add_option("b", compare_b, "checkpoint")->check(CLI::ExistingFile)->required();
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    // CLI11 prints the message (or the help) and has a code per kind of error; a flag the
-    // parser refuses exits 2 like every other bad flag (docs/trainer.md, "Exit codes").
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  // A flag the parser refuses exits 2 like every other bad flag (docs/trainer.md, "Exit codes").
+  if (const auto exit_code = lander::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   if (compare->parsed()) return RunCompare(compare_a, compare_b);
   if (train->parsed()) {

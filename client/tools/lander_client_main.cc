@@ -215,7 +215,7 @@ int main(int argc, char** argv) {
       ->check(lander::cli::Between(0.0, 3600.0))
       ->capture_default_str();
 
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = lander::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   channel_config.resume = !no_resume;
   if (channel_config.client_id.empty()) channel_config.client_id = lander::DefaultClientId();
   if (lander::Status s = lander::LoadChannelSecurity(security_files, &channel_config.security);

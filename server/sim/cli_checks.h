@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -169,6 +170,20 @@ inline CLI::Validator ListOf(CLI::Validator element, size_t max_items) {
         return "";
       },
       "LIST", "list");
+}
+
+// Parses the command line. Returns nullopt to go on, or the code to exit with at once: 0
+// after --help or --version, 2 for a command line that is refused (CLI11 has printed its
+// message). One code for every refusal, as POSIX tools and argparse use it, in place of
+// CLI11's code per kind of error (106, 109, ...), so scripts can tell "bad flags" from a
+// failed run.
+inline std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  return std::nullopt;
 }
 
 }  // namespace lander::cli

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Walks a binary's flags with impossible values and checks that each is refused the way a new
-# user needs: a non-zero exit (not a signal, not a hang) and a message naming the flag, with no
-# absurd numbers in it (e.g. a double's maximum written out in 300 digits).
+# user needs: exit 2 or 1 (not one of CLI11's own codes, not a signal, not a hang) and a
+# message naming the flag, with no absurd numbers in it (e.g. a double's maximum written out
+# in 300 digits).
 #
 #   check_refusals.sh BINARY TABLE
 #
@@ -38,6 +39,8 @@ while IFS= read -r line; do
     problem="no answer within 20 s"
   elif ((rc >= 128)); then
     problem="killed by signal $((rc - 128))"
+  elif ((rc != 1 && rc != 2)); then
+    problem="exit $rc: a refusal exits 2 (bad flags) or 1 (a value refused after parsing, e.g. an unreadable file)"
   elif ! grep -qF -- "$flag" <<<"$output"; then
     problem="message does not name $flag"
   elif grep -qE '[0-9]{30}' <<<"$output"; then

@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   app.add_option("png", png_path, "The PNG to write")->check(lander::cli::OutputFile())->required();
   app.add_option("--frame", index, "Frame index from 0; default: the last frame")
       ->check(lander::cli::Between(0, 100000000));
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = lander::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   std::vector<lander::render::RgbFrame> frames;
   lander::Status status = lander::render::ReadGif(gif_path, &frames);

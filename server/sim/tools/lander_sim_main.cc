@@ -227,7 +227,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench->add_flag("--json", json, "Print JSON instead of text");
 
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = lander::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (*replay) return lander::Replay(reference, json);
   if (*heuristic) return lander::Heuristic(seeds, continuous, wind, gravity, threads, json);
   return lander::Bench(seconds, threads, json);
