@@ -21,6 +21,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// The exit code (0..255) or -N for a death by signal N that `wait_status` reports; nullopt
+// for a stop or a continue.
+std::optional<int> ExitStatusOf(int wait_status) {
+  if (WIFEXITED(wait_status)) return WEXITSTATUS(wait_status);
+  if (WIFSIGNALED(wait_status)) return -WTERMSIG(wait_status);
+  return std::nullopt;
+}
+
 bool HasFlag(const std::vector<std::string>& args, const std::string& flag) {
   return std::any_of(args.begin(), args.end(), [&](const std::string& a) {
     return a == flag || a.rfind(flag + "=", 0) == 0;
@@ -158,9 +166,7 @@ void ServerProcess::Freeze() {
   pid_t r;
   while ((r = waitpid(pid_, &wait_status, WUNTRACED)) < 0 && errno == EINTR) {
   }
-  if (r != pid_) return;
-  if (WIFEXITED(wait_status)) exit_status_ = WEXITSTATUS(wait_status);
-  if (WIFSIGNALED(wait_status)) exit_status_ = -WTERMSIG(wait_status);
+  if (r == pid_) exit_status_ = ExitStatusOf(wait_status);
 }
 
 std::optional<int> ServerProcess::Wait(std::chrono::milliseconds timeout) {
@@ -170,13 +176,8 @@ std::optional<int> ServerProcess::Wait(std::chrono::milliseconds timeout) {
     int wait_status = 0;
     pid_t r = waitpid(pid_, &wait_status, WNOHANG);
     if (r == pid_) {
-      if (WIFEXITED(wait_status)) {
-        exit_status_ = WEXITSTATUS(wait_status);
-      } else if (WIFSIGNALED(wait_status)) {
-        exit_status_ = -WTERMSIG(wait_status);
-      } else {
-        continue;
-      }
+      exit_status_ = ExitStatusOf(wait_status);
+      if (!exit_status_.has_value()) continue;
       return exit_status_;
     }
     if (r < 0 && errno != EINTR) {
