@@ -140,7 +140,8 @@ def python_client(work):
 
 def _last_eval(path):
     """(mode, episodes, mean, n >= 200, min) of an eval log's summary line, or None."""
-    pattern = re.compile(r"Mean reward over (\d+) (\w+) episodes: (-?[\d.]+) \+- [\d.]+ "
+    pattern = re.compile(r"Mean reward over (\d+) (\w+) episodes(?: \(temperature [\d.e+-]+\))?: "
+                         r"(-?[\d.]+) \+- [\d.]+ "
                          r"\(min (-?[\d.]+), max -?[\d.]+, (\d+) of \d+ >= 200\)")
     found = None
     with open(path, errors="replace") as f:

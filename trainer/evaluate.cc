@@ -27,17 +27,25 @@ ReturnStats SummarizeReturns(const std::vector<double>& returns) {
   return s;
 }
 
-std::string EvalSummaryLine(const std::vector<double>& returns, bool deterministic) {
+std::string EvalSummaryLine(const std::vector<double>& returns, const ActionChoice& choice) {
   const ReturnStats s = SummarizeReturns(returns);
   const auto landed =
       std::count_if(returns.begin(), returns.end(), [](double x) { return x >= kRewardThreshold; });
-  char buf[200];
+  char temperature[40] = "";
+  if (!choice.deterministic && choice.temperature != 1) {
+    std::snprintf(temperature, sizeof(temperature), " (temperature %g)", choice.temperature);
+  }
+  char buf[240];
   std::snprintf(buf, sizeof(buf),
-                "Mean reward over %zu %s episodes: %.2f +- %.2f (min %.2f, max %.2f, %td of %zu >= "
-                "%.0f)",
-                returns.size(), deterministic ? "deterministic" : "stochastic", s.mean, s.stddev,
-                s.min, s.max, landed, returns.size(), kRewardThreshold);
+                "Mean reward over %zu %s episodes%s: %.2f +- %.2f (min %.2f, max %.2f, %td of %zu "
+                ">= %.0f)",
+                returns.size(), choice.deterministic ? "deterministic" : "stochastic", temperature,
+                s.mean, s.stddev, s.min, s.max, landed, returns.size(), kRewardThreshold);
   return buf;
+}
+
+double CheckpointEvalTemperature(const TrainOptions& settings) {
+  return settings.preset == kPresetFast ? settings.fast.eval_temperature : 1.0;
 }
 
 Status LoadAgent(const Checkpoint& checkpoint, const std::string& path,
@@ -75,6 +83,10 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
   std::unique_ptr<ActorCritic> loaded;
   LANDER_RETURN_IF_ERROR(LoadAgent(checkpoint, options.checkpoint, &loaded));
   ActorCritic& agent = *loaded;
+  const ActionChoice choice{
+      .deterministic = options.deterministic,
+      .temperature =
+          options.temperature > 0 ? options.temperature : CheckpointEvalTemperature(settings)};
 
   std::unique_ptr<VectorEnv> env;
   LANDER_RETURN_IF_ERROR(envs->Make(settings.env, 1, &env));
@@ -97,7 +109,7 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
     while (true) {
       raw = Eigen::Map<const Matrix<float>>(step.observations.data(), kObservationSize, 1);
       agent.PrepareObservations(raw, &obs);
-      agent.Act(obs, nn::Mode::kEval, options.deterministic, /*with_value=*/false, &rng, &act);
+      agent.Act(obs, nn::Mode::kEval, choice, /*with_value=*/false, &rng, &act);
       LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.env_actions, &step)
                                                 : env->StepDiscrete(act.discrete, &step));
       if (recorder != nullptr) {
@@ -121,7 +133,7 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
         << " frames, to " << options.record << std::endl;
   }
   static_cast<ReturnStats&>(*result) = SummarizeReturns(result->returns);
-  out << EvalSummaryLine(result->returns, options.deterministic) << std::endl;
+  out << EvalSummaryLine(result->returns, choice) << std::endl;
   return Status::Ok();
 }
 
@@ -144,7 +156,8 @@ Status Validate(ActorCritic& agent, uint64_t seed, bool deterministic, int episo
   while (remaining > 0) {
     agent.PrepareObservations(
         Eigen::Map<const Matrix<float>>(step.observations.data(), kObservationSize, n), &obs);
-    agent.Act(obs, nn::Mode::kEval, deterministic, /*with_value=*/false, &rng, &act);
+    agent.Act(obs, nn::Mode::kEval, {.deterministic = deterministic}, /*with_value=*/false, &rng,
+              &act);
     LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.env_actions, &step)
                                               : env->StepDiscrete(act.discrete, &step));
     result->env_steps += n;

@@ -25,10 +25,15 @@
 
 namespace lander::trainer {
 
+struct TrainOptions;
+
 struct EvalOptions {
   std::string checkpoint;
   int episodes = 10;
   bool deterministic = false;
+  // Samples at this temperature (ActionChoice); < 0 takes the checkpoint's: the fast preset's
+  // eval_temperature, 1 for the article preset and for checkpoints older than the setting.
+  double temperature = -1;
   // The env's first reset uses this seed and later episodes carry on its stream; the
   // default keeps clear of the seeds training runs start from. Also seeds action sampling.
   uint64_t seed = 10000;
@@ -59,8 +64,12 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
 
 // The summary line of `eval`, e.g. "Mean reward over 100 stochastic episodes: 262.10 +- 20.31
 // (min 150.20, max 300.12, 97 of 100 >= 200)": the mode, the stats, and how many episodes
-// reached the solve threshold. REQUIRES: !returns.empty().
-std::string EvalSummaryLine(const std::vector<double>& returns, bool deterministic);
+// reached the solve threshold. Sampled at another temperature than 1, the mode says so:
+// "100 stochastic episodes (temperature 0.5): ...". REQUIRES: !returns.empty().
+std::string EvalSummaryLine(const std::vector<double>& returns, const ActionChoice& choice);
+
+// The temperature `eval` samples a checkpoint with these settings at, unless told otherwise.
+double CheckpointEvalTemperature(const TrainOptions& settings);
 
 struct ValidationResult : ReturnStats {
   int64_t env_steps = 0;  // all envs, including those stepped after their episode had ended
@@ -68,7 +77,7 @@ struct ValidationResult : ReturnStats {
 };
 
 // Resets `env` (env i with seed + i) and runs `agent`'s policy, its most likely action if
-// `deterministic`, else a sample from a generator seeded with `seed`, until every env has
+// `deterministic`, else a sample at temperature 1 from a generator seeded with `seed`, until every env has
 // finished its share of `episodes` (env i plays episodes / n, one more if i < episodes % n,
 // for n = num_envs(); later episodes carry on the env's stream); the result is over those
 // episodes. Reusing the seeds makes successive policies meet the same landers (and the same

@@ -418,6 +418,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   eval->add_flag("--deterministic", eval_options.deterministic,
                  "take the most likely action instead of sampling");
+  eval->add_option("--temperature", eval_options.temperature,
+                   "sample at this temperature (1 = the network's own distribution; default: "
+                   "the checkpoint's --eval-temperature, 1 for the article preset)")
+      ->check(lander::cli::Between(kMinTemperature, kMaxTemperature));
   eval->add_option("--seed", eval_options.seed, "env and sampling seed")
       ->check(lander::cli::Unsigned())
       ->capture_default_str();

@@ -197,31 +197,41 @@ void ActorCritic::PrepareObservations(const Matrix<float>& raw, Matrix<float>* o
   }
 }
 
-void ActorCritic::Act(const Matrix<float>& observations, nn::Mode mode, bool deterministic,
+void ActorCritic::Act(const Matrix<float>& observations, nn::Mode mode, const ActionChoice& choice,
                       bool with_value, nn::Rng* rng, ActionBatch* out) {
   const Eigen::Index n = observations.cols();
   const Matrix<float>& head = actor_.Forward(observations, mode, rng, &act_actor_tape_);
   out->log_prob.resize(1, n);
+  const bool tempered = !choice.deterministic && choice.temperature != 1;
+  const auto temperature = static_cast<float>(choice.temperature);
   if (!continuous()) {
-    nn::LogSoftmax(head, &log_probs_);
+    if (tempered) {
+      tempered_logits_ = head / temperature;
+      nn::LogSoftmax(tempered_logits_, &log_probs_);
+    } else {
+      nn::LogSoftmax(head, &log_probs_);
+    }
     out->discrete.resize(n);
     for (Eigen::Index j = 0; j < n; ++j) {
-      const int32_t a = deterministic ? nn::CategoricalMode(log_probs_, j)
-                                      : nn::CategoricalSample(log_probs_, j, rng);
+      const int32_t a = choice.deterministic ? nn::CategoricalMode(log_probs_, j)
+                                             : nn::CategoricalSample(log_probs_, j, rng);
       out->discrete[j] = a;
       out->log_prob(0, j) = log_probs_(a, j);
     }
   } else {
+    // std * t is exp(log_std + log t).
+    tempered_log_std_ = log_std_.value;
+    if (tempered) tempered_log_std_.array() += std::log(temperature);
     const Eigen::Index dims = spec_.action_size;
     out->continuous.resize(dims, n);
     for (Eigen::Index j = 0; j < n; ++j) {
-      if (deterministic) {
+      if (choice.deterministic) {
         out->continuous.col(j) = head.col(j);
       } else {
-        nn::GaussianSample(head, log_std_.value, j, rng, out->continuous.col(j).data());
+        nn::GaussianSample(head, tempered_log_std_, j, rng, out->continuous.col(j).data());
       }
     }
-    ContinuousLogProb(head, out->continuous, &out->log_prob);
+    ContinuousLogProb(head, tempered_log_std_, out->continuous, &out->log_prob);
     out->env_actions.resize(n * dims);
     const float* u = out->continuous.data();
     for (Eigen::Index i = 0; i < n * dims; ++i) {
@@ -236,7 +246,12 @@ void ActorCritic::Act(const Matrix<float>& observations, nn::Mode mode, bool det
 
 void ActorCritic::ContinuousLogProb(const Matrix<float>& mean, const Matrix<float>& samples,
                                     Matrix<float>* log_prob) {
-  nn::GaussianLogProb(mean, log_std_.value, samples, log_prob);
+  ContinuousLogProb(mean, log_std_.value, samples, log_prob);
+}
+
+void ActorCritic::ContinuousLogProb(const Matrix<float>& mean, const Matrix<float>& log_std,
+                                    const Matrix<float>& samples, Matrix<float>* log_prob) {
+  nn::GaussianLogProb(mean, log_std, samples, log_prob);
   if (spec_.squash == ActionSquash::kTanh) {
     nn::TanhLogDetJacobian(samples, &log_det_);
     *log_prob -= log_det_;

@@ -34,6 +34,21 @@ enum class ActionSquash {
   kTanh,
 };
 
+// How ActorCritic::Act chooses an action from the policy's distribution.
+struct ActionChoice {
+  // The distribution's mode: the most likely action, or the Gaussian's mean.
+  bool deterministic = false;
+  // Otherwise a sample from the distribution at this temperature: softmax(logits / t) for
+  // discrete actions, the Gaussian with its std times t for continuous ones. 1 is the
+  // network's own distribution, which is what training samples from; below 1 the samples
+  // keep closer to the mode. REQUIRES: > 0.
+  double temperature = 1;
+};
+
+// The temperatures lander-train accepts (flags and checkpoints).
+inline constexpr double kMinTemperature = 0.01;
+inline constexpr double kMaxTemperature = 10;
+
 struct PolicySpec {
   ActionKind action_kind = ActionKind::kDiscrete;
   int observation_size = 8;
@@ -123,11 +138,11 @@ class ActorCritic {
   // Named, for checkpoints: "actor/<layer>/<name>", "critic/<layer>/<name>", "log_std".
   std::vector<std::pair<std::string, nn::Parameter<float>*>> named_parameters();
 
-  // Chooses actions for observations (observation_size x N). `deterministic` takes the mode
-  // (argmax, or the mean); otherwise samples with `rng`. `mode` selects dropout behaviour.
-  // Values are computed only if `with_value`.
-  void Act(const Matrix<float>& observations, nn::Mode mode, bool deterministic, bool with_value,
-           nn::Rng* rng, ActionBatch* out);
+  // Chooses actions for observations (observation_size x N) as `choice` says, sampling with
+  // `rng`; log_prob is that of the distribution chosen from. `mode` selects dropout
+  // behaviour. Values are computed only if `with_value`.
+  void Act(const Matrix<float>& observations, nn::Mode mode, const ActionChoice& choice,
+           bool with_value, nn::Rng* rng, ActionBatch* out);
 
   // log pi of Gaussian samples u (A x N) given the actor's means (A x N) into log_prob
   // (1 x N): log N(u) for kClip, log N(u) minus the tanh's log-determinant for kTanh. Its
@@ -139,6 +154,10 @@ class ActorCritic {
   void Value(const Matrix<float>& observations, nn::Mode mode, nn::Rng* rng, Matrix<float>* values);
 
  private:
+  // ContinuousLogProb under another log-std (A x 1) than the actor's.
+  void ContinuousLogProb(const Matrix<float>& mean, const Matrix<float>& log_std,
+                         const Matrix<float>& samples, Matrix<float>* log_prob);
+
   PolicySpec spec_;
   nn::Sequential<float> actor_;
   nn::Sequential<float> critic_;
@@ -150,6 +169,8 @@ class ActorCritic {
   nn::Tape<float> value_tape_;
   Matrix<float> log_probs_;
   Matrix<float> log_det_;
+  Matrix<float> tempered_logits_;
+  Matrix<float> tempered_log_std_;
 };
 
 }  // namespace lander::trainer

@@ -31,6 +31,14 @@ PpoConfig FastPpoDefaults(bool continuous) {
   // Not the initialiser, for the same reason as above.
   c.selection_rollout_steps =
       continuous ? kSelectionRolloutStepsContinuous : kSelectionRolloutSteps;
+  // Most sampled episodes the kept policy fails are landers resting on the ground that never
+  // fall asleep (the +100 that ends a landing): Box2D wants 0.5 s without a push, and a sample
+  // at temperature 1 fires an engine every few steps where the network is unsure. Sampling at
+  // 0.5 fails about half as many on the same policies (tuning seeds 1-20: discrete 46 -> 17
+  // of 2,000 episodes, continuous 42 -> 20), and the deterministic policy is the same;
+  // docs/trainer.md, "The kept policy's temperature". Not the initialiser, for the same
+  // reason as above.
+  c.eval_temperature = kEvalTemperature;
   if (!continuous) return c;
   // A unit-std Gaussian over actions the server clips to [-1, 1] is mostly noise: training
   // returns then lag far behind the mean action's and never reach the solve rule. The
@@ -85,6 +93,9 @@ Status ValidatePpoConfig(const PpoConfig& c) {
   if (!(c.clip > 0)) return bad("clip must be > 0");
   if (!(c.entropy_coef >= 0 && c.entropy_coef <= 10)) {
     return bad("entropy coefficient must be in [0, 10]");
+  }
+  if (!(c.eval_temperature >= kMinTemperature && c.eval_temperature <= kMaxTemperature)) {
+    return bad("eval temperature must be in [0.01, 10]");
   }
   if (!(c.selection_entropy_coef <= 10)) {
     return bad("selection entropy coefficient must be at most 10 (< 0: off)");
@@ -174,7 +185,7 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
   for (int t = 0; t < steps; ++t) {
     if (normalize) agent_.observation_filter().Update(raw_obs_);
     agent_.PrepareObservations(raw_obs_, &current_obs_);
-    agent_.Act(current_obs_, Mode::kEval, /*deterministic=*/false, /*with_value=*/true, &rng_,
+    agent_.Act(current_obs_, Mode::kEval, ActionChoice{}, /*with_value=*/true, &rng_,
                &act_);
     const int base = t * n;
     Rollout& ro = rollout_;

@@ -54,13 +54,20 @@ struct PpoConfig {
   std::string activation = "relu";  // of the hidden layers: tanh or relu
   double initial_log_std = 0.0;     // continuous actions
   std::string squash = "clip";      // continuous actions: clip or tanh (see ActionSquash)
+  // The temperature at which `lander-train eval` samples this run's policies (ActionChoice):
+  // the kept policy as users play it. Training, validation and the final exam always sample
+  // at 1, the network's own distribution.
+  double eval_temperature = 1;
 };
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(
     PpoConfig, num_envs, rollout_steps, selection_rollout_steps, epochs, minibatches, learning_rate,
     anneal_learning_rate, gamma, gae_lambda, clip, value_coef, entropy_coef, selection_entropy_coef,
     max_grad_norm, adam_eps, normalize_advantages, normalize_rewards, normalize_observations,
-    hidden, activation, initial_log_std, squash)
+    hidden, activation, initial_log_std, squash, eval_temperature)
+
+// The fast preset's eval temperature (PpoConfig::eval_temperature), both variants.
+inline constexpr double kEvalTemperature = 0.5;
 
 // The fast preset's rollouts once solved (PpoConfig::selection_rollout_steps), per variant.
 inline constexpr int kSelectionRolloutSteps = 128;

@@ -93,6 +93,10 @@ void FastPpoFlags::Add(CLI::App* app) {
   Bind(app, "--init-log-std", &PpoConfig::initial_log_std,
        "initial log-std of the Gaussian policy (--continuous)")
       ->check(cli::Between(-20.0, 2.0));
+  Bind(app, "--eval-temperature", &PpoConfig::eval_temperature,
+       "temperature at which `eval` samples this run's policies (1 = the network's own "
+       "distribution; training, validation and the exam sample at 1)")
+      ->check(cli::Between(kMinTemperature, kMaxTemperature));
   Bind(app, "--squash", &PpoConfig::squash,
        "how a Gaussian sample becomes an action in [-1, 1]: clip (log-probabilities of the "
        "sample) or tanh (with its log-determinant) (--continuous)")

@@ -351,9 +351,11 @@ TEST_F(TrainerE2eTest, EvalLeavesAFrozenServerAfterTheReplyTimeout) {
 
 // The main job's ending (scripts/run.sh runs scripts/policy-test.sh), on a tiny checkpoint: the
 // article's 10 sampled test episodes, a summary per mode naming the mode and the episodes
-// >= 200, and a last line whose verdict follows from the sampled summary.
+// >= 200 (and the temperature sampled at, as the shipped defaults set one), and a last line
+// whose verdict follows from the sampled summary.
 TEST_F(TrainerE2eTest, MainJobEndsWithTheArticleTestAndASummaryPerMode) {
   TrainOptions o = Tiny(4);
+  o.fast.eval_temperature = 0.5;
   o.output_dir = (dir_ / "run").string();
   std::unique_ptr<EnvFactory> local = MakeLocalEnvFactory(1);
   TrainResult r;
@@ -382,10 +384,13 @@ TEST_F(TrainerE2eTest, MainJobEndsWithTheArticleTestAndASummaryPerMode) {
   const std::string& deterministic = lines[lines.size() - 3];
   const std::string& sampled = lines[lines.size() - 2];
   EXPECT_EQ(deterministic.rfind("Mean reward over 4 deterministic episodes: ", 0), 0u) << all;
-  EXPECT_EQ(sampled.rfind("Mean reward over 4 stochastic episodes: ", 0), 0u) << all;
+  EXPECT_EQ(sampled.rfind("Mean reward over 4 stochastic episodes (temperature 0.5): ", 0), 0u)
+      << all;
   double mean = 0;
   int landed = -1;
-  ASSERT_EQ(std::sscanf(sampled.c_str(), "Mean reward over 4 stochastic episodes: %lf", &mean), 1);
+  ASSERT_EQ(std::sscanf(sampled.c_str(),
+                        "Mean reward over 4 stochastic episodes (temperature 0.5): %lf", &mean),
+            1);
   const size_t of = sampled.rfind(" of 4 >= 200)");
   ASSERT_NE(of, std::string::npos) << sampled;
   EXPECT_NE(deterministic.find(" of 4 >= 200)"), std::string::npos) << deterministic;

@@ -182,7 +182,7 @@ TEST(FastPpoTest, LearnsAContinuousBandit) {
   const std::vector<float> o = ScriptedEnv::ObservationAt(2, 1);
   const Matrix<float> obs = Eigen::Map<const Matrix<float>>(o.data(), 8, 1);
   ActionBatch act;
-  ppo.agent().Act(obs, nn::Mode::kEval, /*deterministic=*/true, false, nullptr, &act);
+  ppo.agent().Act(obs, nn::Mode::kEval, {.deterministic = true}, false, nullptr, &act);
   EXPECT_NEAR(act.continuous(0, 0), 0.5, 0.15);
   EXPECT_LT(ppo.agent().log_std().value(0, 0), 0.0);  // it grew more certain
 }
@@ -232,6 +232,86 @@ TEST(FastPpoTest, ContinuousActionsAndLogProbsFollowTheSquash) {
     const UpdateStats stats = ppo.Update();
     EXPECT_EQ(stats.clip_fraction, 0.0);  // one minibatch, one epoch: ratio 1 before the step
   }
+}
+
+// An agent whose logits differ a lot between actions, and one observation repeated n times.
+ActorCritic SharpAgent(bool continuous, int n, Matrix<float>* obs) {
+  PpoConfig c = SmallConfig();
+  ActorCritic agent(FastPolicySpec(c, continuous));
+  nn::Rng init(3);
+  agent.Initialize(InitScheme::kXavierNormal, &init);  // output weights of order 1, not 0.01
+  *obs = Matrix<float>::Constant(8, n, 0.7f);
+  return agent;
+}
+
+// Below 1 a temperature sharpens what is sampled: softmax(logits / t), with log_prob that
+// distribution's; at 1 it is exactly the network's own (training's) distribution.
+TEST(ActorCriticTest, DiscreteSamplesFollowTheTemperedSoftmax) {
+  constexpr int kN = 20000;
+  Matrix<float> obs;
+  ActorCritic agent = SharpAgent(/*continuous=*/false, kN, &obs);
+  nn::Tape<float> tape;
+  const Matrix<float> logits = agent.actor().Forward(obs.leftCols(1), nn::Mode::kEval, nullptr, &tape);
+  const double t = 0.5;
+  std::vector<double> own(4), tempered(4);
+  for (int a = 0; a < 4; ++a) {
+    own[a] = std::exp(static_cast<double>(logits(a, 0)));
+    tempered[a] = std::exp(static_cast<double>(logits(a, 0)) / t);
+  }
+  for (std::vector<double>* p : {&own, &tempered}) {
+    const double sum = p->at(0) + p->at(1) + p->at(2) + p->at(3);
+    for (double& x : *p) x /= sum;
+  }
+  // Else tempering would hardly change anything and the check below would mean little.
+  ASSERT_GT(std::abs(own[0] - tempered[0]) + std::abs(own[1] - tempered[1]), 0.1);
+
+  ActionBatch plain, at_one, sharp;
+  nn::Rng r1(7), r2(7), r3(7);
+  agent.Act(obs, nn::Mode::kEval, ActionChoice{}, false, &r1, &plain);
+  agent.Act(obs, nn::Mode::kEval, {.temperature = 1}, false, &r2, &at_one);
+  agent.Act(obs, nn::Mode::kEval, {.temperature = t}, false, &r3, &sharp);
+  EXPECT_EQ(at_one.discrete, plain.discrete);
+  EXPECT_EQ(at_one.log_prob, plain.log_prob);
+  std::vector<int> count(4);
+  for (int j = 0; j < kN; ++j) {
+    const int a = sharp.discrete[j];
+    ++count[a];
+    EXPECT_NEAR(sharp.log_prob(0, j), std::log(tempered[a]), 1e-4);
+  }
+  for (int a = 0; a < 4; ++a) {  // 3.5 standard errors at most
+    EXPECT_NEAR(count[a] / static_cast<double>(kN), tempered[a], 0.0125) << "action " << a;
+  }
+  // The mode is the mode at any temperature.
+  ActionBatch mode, mode_tempered;
+  agent.Act(obs, nn::Mode::kEval, {.deterministic = true}, false, nullptr, &mode);
+  agent.Act(obs, nn::Mode::kEval, {.deterministic = true, .temperature = t}, false, nullptr,
+            &mode_tempered);
+  EXPECT_EQ(mode.discrete, mode_tempered.discrete);
+}
+
+// Continuous: the Gaussian's std times t, so each sample's distance from the mean scales by t
+// for the same draw; the mean itself does not move.
+TEST(ActorCriticTest, ContinuousSamplesKeepTheirMeanAndScaleTheirSpread) {
+  constexpr int kN = 50;
+  Matrix<float> obs;
+  ActorCritic agent = SharpAgent(/*continuous=*/true, kN, &obs);
+  ActionBatch mean, own, sharp;
+  agent.Act(obs, nn::Mode::kEval, {.deterministic = true, .temperature = 0.5}, false, nullptr,
+            &mean);
+  nn::Rng r1(11), r2(11);
+  agent.Act(obs, nn::Mode::kEval, ActionChoice{}, false, &r1, &own);
+  agent.Act(obs, nn::Mode::kEval, {.temperature = 0.5}, false, &r2, &sharp);
+  const Matrix<float> own_offset = own.continuous - mean.continuous;
+  const Matrix<float> sharp_offset = sharp.continuous - mean.continuous;
+  ASSERT_GT(own_offset.cwiseAbs().maxCoeff(), 0.1);
+  for (Eigen::Index i = 0; i < own_offset.size(); ++i) {
+    EXPECT_NEAR(sharp_offset(i), 0.5f * own_offset(i), 1e-5);
+  }
+  // log_prob is that of the tempered Gaussian: log N(u | mean, (0.5 std)^2).
+  Matrix<float> log_std = agent.log_std().value.array() + std::log(0.5f);
+  Matrix<float> want;
+  nn::GaussianLogProb(mean.continuous, log_std, sharp.continuous, &want);
+  for (int j = 0; j < kN; ++j) EXPECT_NEAR(sharp.log_prob(0, j), want(0, j), 1e-4);
 }
 
 TEST(ArticlePpoTest, LearnsADiscreteBanditOneEpisodePerUpdate) {
@@ -324,6 +404,10 @@ TEST(PpoConfigTest, JsonRoundTripKeepsTheContinuousSettings) {
   EXPECT_EQ(back.entropy_coef, c.entropy_coef);
   j.erase("squash");
   EXPECT_EQ(j.get<PpoConfig>().squash, "clip");
+  // Before the eval temperature existed, eval sampled the network's own distribution.
+  EXPECT_EQ(back.eval_temperature, kEvalTemperature);
+  j.erase("eval_temperature");
+  EXPECT_EQ(j.get<PpoConfig>().eval_temperature, 1);
   EXPECT_EQ(FastPolicySpec(back, true).squash, ActionSquash::kTanh);
 }
 

@@ -971,12 +971,62 @@ TEST_F(TrainTest, ValidateWithMoreEpisodesThanEnvsPlaysEachEnvsShareInTurn) {
 // The line run.sh ends with: the mode it tested in, and how many episodes reached 200.
 TEST(EvalSummaryLineTest, NamesTheModeAndCountsEpisodesAtTheThreshold) {
   const std::vector<double> returns = {250.0, 100.0, 199.99, 200.0};
-  EXPECT_EQ(EvalSummaryLine(returns, /*deterministic=*/false),
+  EXPECT_EQ(EvalSummaryLine(returns, ActionChoice{}),
             "Mean reward over 4 stochastic episodes: 187.50 +- 54.49 (min 100.00, max 250.00, "
             "2 of 4 >= 200)");
-  EXPECT_EQ(EvalSummaryLine({-50.0}, /*deterministic=*/true),
+  EXPECT_EQ(EvalSummaryLine({-50.0}, {.deterministic = true}),
             "Mean reward over 1 deterministic episodes: -50.00 +- 0.00 (min -50.00, max -50.00, "
             "0 of 1 >= 200)");
+  // Sampled closer to the mode, the line says how close.
+  EXPECT_EQ(EvalSummaryLine(returns, {.temperature = 0.5}),
+            "Mean reward over 4 stochastic episodes (temperature 0.5): 187.50 +- 54.49 (min "
+            "100.00, max 250.00, 2 of 4 >= 200)");
+  EXPECT_EQ(EvalSummaryLine({-50.0}, {.deterministic = true, .temperature = 0.5}),
+            "Mean reward over 1 deterministic episodes: -50.00 +- 0.00 (min -50.00, max -50.00, "
+            "0 of 1 >= 200)");
+}
+
+// The run's eval temperature changes how `eval` samples its policies and nothing of training;
+// `eval --temperature` overrides it, and the article preset samples at 1.
+TEST_F(TrainTest, EvalSamplesAtTheCheckpointsTemperature) {
+  TrainOptions own = Tiny("own"), sharp = Tiny("sharp");
+  sharp.fast.eval_temperature = 0.5;
+  TrainResult a, b;
+  ASSERT_TRUE(Train(own, local_.get(), nullptr, nullptr, &a).ok());
+  ASSERT_TRUE(Train(sharp, local_.get(), nullptr, nullptr, &b).ok());
+  EXPECT_EQ(a.history.ToJson(), b.history.ToJson());
+
+  auto eval = [&](const std::string& checkpoint, double temperature, std::string* summary) {
+    std::ostringstream out;
+    EvalOptions e{.checkpoint = checkpoint,
+                  .episodes = 4,
+                  .temperature = temperature,
+                  .seed = 42,
+                  .summary_only = true,
+                  .out = &out};
+    EvalResult result;
+    EXPECT_TRUE(Evaluate(e, local_.get(), &result).ok());
+    *summary = out.str();
+    return result.returns;
+  };
+  std::string own_line, sharp_line, sharp_at_one, own_at_half;
+  const std::vector<double> own_returns = eval(a.checkpoint_path, -1, &own_line);
+  const std::vector<double> sharp_returns = eval(b.checkpoint_path, -1, &sharp_line);
+  EXPECT_NE(sharp_returns, own_returns);  // the same networks, sampled otherwise
+  EXPECT_EQ(eval(b.checkpoint_path, 1, &sharp_at_one), own_returns);
+  EXPECT_EQ(eval(a.checkpoint_path, 0.5, &own_at_half), sharp_returns);
+  EXPECT_EQ(own_line.find("temperature"), std::string::npos) << own_line;
+  EXPECT_EQ(sharp_line.rfind("Mean reward over 4 stochastic episodes (temperature 0.5): ", 0), 0u)
+      << sharp_line;
+  EXPECT_EQ(own_at_half, sharp_line);
+
+  Checkpoint checkpoint;
+  ASSERT_TRUE(ReadCheckpoint(b.checkpoint_path, &checkpoint).ok());
+  TrainOptions settings;
+  ASSERT_TRUE(SettingsFromCheckpoint(checkpoint, &settings).ok());
+  EXPECT_EQ(CheckpointEvalTemperature(settings), 0.5);
+  settings.preset = kPresetArticle;
+  EXPECT_EQ(CheckpointEvalTemperature(settings), 1);
 }
 
 TEST_F(TrainTest, EvalPrintsEveryTestEpisodeAndASummary) {
@@ -1008,7 +1058,7 @@ TEST_F(TrainTest, EvalPrintsEveryTestEpisodeAndASummary) {
     quiet.out = &summary;
     EvalResult same;
     ASSERT_TRUE(Evaluate(quiet, local_.get(), &same).ok());
-    EXPECT_EQ(summary.str(), EvalSummaryLine(result.returns, deterministic) + "\n");
+    EXPECT_EQ(summary.str(), EvalSummaryLine(result.returns, {.deterministic = deterministic}) + "\n");
     // The same seed gives the same episodes.
     EvalResult again;
     std::ostringstream ignored;

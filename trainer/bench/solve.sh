@@ -5,13 +5,15 @@
 # lander-server on loopback, train with lander-train against it until solved (or out of
 # budget) and through the selection phase that follows, then evaluate the policy training kept
 # (best.bin; checkpoint.bin if the run never solved) for 100 sampled episodes (the article's
-# test protocol) and 100 deterministic ones on the same server. Prints one row per seed and a
-# summary per variant, under a line naming the machine (CPU model, cores, load):
+# test protocol, at the policy's eval temperature) and 100 deterministic ones on the same
+# server, and for 100 more sampled at temperature 1 (the network's own distribution, the same
+# landers). Prints one row per seed and a summary per variant, under a line naming the machine
+# (CPU model, cores, load):
 #
 #   seed, solved, env steps and wall-clock to the solve, whole-run env steps and wall-clock
 #   (selection included), best validation score, then for the kept policy: the sampled mean,
-#   how many of the sampled episodes scored >= 200, the worst sampled episode, and the
-#   deterministic mean.
+#   how many of the sampled episodes scored >= 200, the worst sampled episode, the
+#   deterministic mean, and the mean and episodes >= 200 at temperature 1.
 #
 #   trainer/bench/solve.sh [--build DIR] [--preset fast|article] [--variants "discrete continuous"]
 #                          [--continuous] [--seeds "101 ... 110"] [--out DIR]
@@ -105,6 +107,9 @@ run_seed() {
     --summary-only >"$dir/eval-sampled.log" 2>"$dir/eval.err"
   "$train_bin" eval "${source[@]}" --checkpoint "$policy" --episodes "$eval_episodes" \
     --summary-only --deterministic >"$dir/eval-deterministic.log" 2>>"$dir/eval.err"
+  # Not *.log: scripts/headline_table.py reads the kept policy's logs by that name.
+  "$train_bin" eval "${source[@]}" --checkpoint "$policy" --episodes "$eval_episodes" \
+    --summary-only --temperature 1 >"$dir/eval-temperature-1.txt" 2>>"$dir/eval.err"
   if [[ -n "$server_pid" ]]; then
     kill "$server_pid" 2>/dev/null || true
     wait "$server_pid" 2>/dev/null || true
@@ -121,8 +126,9 @@ run_seed() {
   best=$(field best_validation "$s")
   read -r smean sworst slanded <<<"$(eval_summary_fields "$dir/eval-sampled.log")"
   read -r dmean _ _ <<<"$(eval_summary_fields "$dir/eval-deterministic.log")"
+  read -r omean _ olanded <<<"$(eval_summary_fields "$dir/eval-temperature-1.txt")"
   echo "$seed $solved $steps $wall $(field env_steps "$s") $(field wall_seconds "$s")" \
-    "${best:--} $smean $slanded $sworst $dmean" >"$dir/row.txt"
+    "${best:--} $smean $slanded $sworst $dmean $omean $olanded" >"$dir/row.txt"
 }
 
 load() { cut -d' ' -f1-3 /proc/loadavg; }
@@ -130,11 +136,13 @@ printf "machine: %s, %s cores; load average at start %s; %s\n" \
   "$(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)" "$(nproc)" "$(load)" \
   "$( ((local_mode)) && echo "in-process (--local)" || echo "a fresh lander-server per seed on loopback")"
 for variant in $variants; do
-  printf "\n%s preset, %s, kept policy over %s sampled and %s deterministic episodes%s\n" \
-    "$preset" "$variant" "$eval_episodes" "$eval_episodes" \
+  printf "\n%s preset, %s, kept policy over %s sampled (its eval temperature), %s deterministic" \
+    "$preset" "$variant" "$eval_episodes" "$eval_episodes"
+  printf " and %s sampled episodes at temperature 1%s\n" "$eval_episodes" \
     "${extra[*]:+; extra flags: ${extra[*]}}"
-  printf "%-5s %-6s %10s %7s | %11s %7s | %7s | %8s %7s %7s | %8s\n" seed solved "solve at" \
-    "wall s" "total steps" "total s" "best" "sampled" ">=200" "worst" "determ."
+  printf "%-5s %-6s %10s %7s | %11s %7s | %7s | %8s %7s %7s | %8s | %8s %7s\n" seed solved \
+    "solve at" "wall s" "total steps" "total s" "best" "sampled" ">=200" "worst" "determ." \
+    "t=1" ">=200"
   running=0
   for seed in $seeds; do
     run_seed "$variant" "$seed" &
@@ -153,10 +161,11 @@ for variant in $variants; do
       return n % 2 ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
     }
     {
-      printf "%-5s %-6s %10d %7.1f | %11d %7.1f | %7s | %8.1f %3d/%-3d %7.1f | %8.1f\n", $1,
-             $2 == 1 ? "yes" : "no", $3, $4, $5, $6, $7 == "-" ? "-" : sprintf("%.1f", $7),
-             $8, $9, n_eval, $10, $11
-      n++; solved += $2; steps[n] = $3; total[n] = $6; sm[n] = $8; dm[n] = $11
+      printf "%-5s %-6s %10d %7.1f | %11d %7.1f | %7s | %8.1f %3d/%-3d %7.1f | %8.1f | %8.1f %3d/%-3d\n",
+             $1, $2 == 1 ? "yes" : "no", $3, $4, $5, $6, $7 == "-" ? "-" : sprintf("%.1f", $7),
+             $8, $9, n_eval, $10, $11, $12, $13, n_eval
+      n++; solved += $2; steps[n] = $3; total[n] = $6; sm[n] = $8; dm[n] = $11; om[n] = $12
+      if (n == 1 || $13 < omin) omin = $13
       if (n == 1 || $8 < smin) smin = $8
       if (n == 1 || $9 < lmin) lmin = $9
       if (n == 1 || $10 < worst) worst = $10
@@ -169,6 +178,8 @@ for variant in $variants; do
       printf "sampled mean: median %.1f, lowest %.1f; fewest episodes >= 200: %d of %d; " \
              "worst episode %.1f; deterministic mean: median %.1f, lowest %.1f\n",
              median(sm, n), smin, lmin, n_eval, worst, median(dm, n), dmin
+      printf "at temperature 1: sampled mean: median %.1f; fewest episodes >= 200: %d of %d\n",
+             median(om, n), omin, n_eval
     }' "$rows"
 done
 printf "\nload average at the end %s; runs, logs and evaluations: %s\n" "$(load)" "$out"
