@@ -64,8 +64,7 @@ Status ArticlePpo::Iterate(VectorEnv* env, IterationResult* out) {
   double episode_return = 0;
   while (true) {
     // As the PyTorch code: the networks stay in train mode (dropout on) while acting.
-    agent_.Act(current_obs_, Mode::kTrain, ActionChoice{}, /*with_value=*/true, &rng_,
-               &act_);
+    agent_.Act(current_obs_, Mode::kTrain, ActionChoice{}, /*with_value=*/true, &rng_, &act_);
     states_.insert(states_.end(), current_obs_.data(), current_obs_.data() + kObservationSize);
     actions_.push_back(act_.discrete[0]);
     log_probs_.push_back(act_.log_prob(0, 0));

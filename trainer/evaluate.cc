@@ -83,10 +83,19 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
   std::unique_ptr<ActorCritic> loaded;
   LANDER_RETURN_IF_ERROR(LoadAgent(checkpoint, options.checkpoint, &loaded));
   ActorCritic& agent = *loaded;
-  const ActionChoice choice{
-      .deterministic = options.deterministic,
-      .temperature =
-          options.temperature > 0 ? options.temperature : CheckpointEvalTemperature(settings)};
+  const ActionChoice choice{.deterministic = options.deterministic,
+                            .temperature = options.temperature > 0
+                                               ? options.temperature
+                                               : CheckpointEvalTemperature(settings)};
+  if (!(choice.temperature >= kMinTemperature && choice.temperature <= kMaxTemperature)) {
+    char range[64];
+    std::snprintf(range, sizeof(range), "%g outside [%g, %g]", choice.temperature, kMinTemperature,
+                  kMaxTemperature);
+    if (options.temperature > 0)
+      return Status::InvalidArgument(std::string("temperature ") + range);
+    return Status::DataLoss("checkpoint " + options.checkpoint + " has an eval temperature " +
+                            range + "; give eval --temperature");
+  }
 
   std::unique_ptr<VectorEnv> env;
   LANDER_RETURN_IF_ERROR(envs->Make(settings.env, 1, &env));

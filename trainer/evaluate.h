@@ -77,8 +77,8 @@ struct ValidationResult : ReturnStats {
 };
 
 // Resets `env` (env i with seed + i) and runs `agent`'s policy, its most likely action if
-// `deterministic`, else a sample at temperature 1 from a generator seeded with `seed`, until every env has
-// finished its share of `episodes` (env i plays episodes / n, one more if i < episodes % n,
+// `deterministic`, else a sample at temperature 1 from a generator seeded with `seed`, until every
+// env has finished its share of `episodes` (env i plays episodes / n, one more if i < episodes % n,
 // for n = num_envs(); later episodes carry on the env's stream); the result is over those
 // episodes. Reusing the seeds makes successive policies meet the same landers (and the same
 // sampling noise), so their scores differ by the policy rather than by the draw. `env` must be

@@ -185,8 +185,7 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
   for (int t = 0; t < steps; ++t) {
     if (normalize) agent_.observation_filter().Update(raw_obs_);
     agent_.PrepareObservations(raw_obs_, &current_obs_);
-    agent_.Act(current_obs_, Mode::kEval, ActionChoice{}, /*with_value=*/true, &rng_,
-               &act_);
+    agent_.Act(current_obs_, Mode::kEval, ActionChoice{}, /*with_value=*/true, &rng_, &act_);
     const int base = t * n;
     Rollout& ro = rollout_;
     ro.observations.middleCols(base, n) = current_obs_;

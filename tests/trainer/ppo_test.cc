@@ -251,7 +251,8 @@ TEST(ActorCriticTest, DiscreteSamplesFollowTheTemperedSoftmax) {
   Matrix<float> obs;
   ActorCritic agent = SharpAgent(/*continuous=*/false, kN, &obs);
   nn::Tape<float> tape;
-  const Matrix<float> logits = agent.actor().Forward(obs.leftCols(1), nn::Mode::kEval, nullptr, &tape);
+  const Matrix<float> logits =
+      agent.actor().Forward(obs.leftCols(1), nn::Mode::kEval, nullptr, &tape);
   const double t = 0.5;
   std::vector<double> own(4), tempered(4);
   for (int a = 0; a < 4; ++a) {

@@ -259,6 +259,8 @@ TEST_F(TrainTest, EvalOfACheckpointWhoseNetworksCannotBeBuiltIsDataLoss) {
           {policy([](nlohmann::json& p) { p["observation_size"] = 9; }), "observation size 9"},
           {policy([](nlohmann::json& p) { p["actor"] = nlohmann::json::array(); }),
            "has no layers"},
+          {[](nlohmann::json& h) { h["fast"]["eval_temperature"] = -2; }, "eval temperature"},
+          {[](nlohmann::json& h) { h["fast"]["eval_temperature"] = 0; }, "eval temperature"},
       },
       [&](const std::string& path) {
         EvalResult result;
@@ -1058,7 +1060,8 @@ TEST_F(TrainTest, EvalPrintsEveryTestEpisodeAndASummary) {
     quiet.out = &summary;
     EvalResult same;
     ASSERT_TRUE(Evaluate(quiet, local_.get(), &same).ok());
-    EXPECT_EQ(summary.str(), EvalSummaryLine(result.returns, {.deterministic = deterministic}) + "\n");
+    EXPECT_EQ(summary.str(),
+              EvalSummaryLine(result.returns, {.deterministic = deterministic}) + "\n");
     // The same seed gives the same episodes.
     EvalResult again;
     std::ostringstream ignored;
