@@ -25,10 +25,10 @@ def _write(path, text):
         f.write(text)
 
 
-def _eval_line(episodes, mode, mean, good):
+def _eval_line(episodes, mode, mean, good, temperature=""):
     return (f"Test Episode {episodes}, Total Reward: 250.00\nMean reward over {episodes} {mode} "
-            f"episodes: {mean:.2f} +- 20.00 (min 100.00, max 300.00, {good} of {episodes} "
-            f">= 200)\n")
+            f"episodes{temperature}: {mean:.2f} +- 20.00 (min 100.00, max 300.00, {good} of "
+            f"{episodes} >= 200)\n")
 
 
 def _seed(work, folder, seed, solved=True, sampled=False):
@@ -198,17 +198,22 @@ class HeadlineTableTest(unittest.TestCase):
         self.assertIn("deterministic eval (100 ep.) median 261.5", line)
 
     def test_training_reads_the_per_variant_folders_of_issue_20s_solve_sh(self):
-        # solve.sh there writes OUT/discrete/seed-N with eval-sampled.log and
-        # eval-deterministic.log; seed 110 sorts after 102, numerically.
+        # solve.sh there writes OUT/discrete/seed-N with eval-sampled.log (at the policy's
+        # temperature, which the line names), eval-deterministic.log and, not a log of the kept
+        # policy's modes, eval-temperature-1.txt; seed 110 sorts after 102, numerically.
         import shutil
         shutil.rmtree(os.path.join(self.work, "train_fast"))
         for seed in (110, 102):
             d = os.path.join(self.work, "train_fast", "discrete", f"seed-{seed}")
             _seed(os.path.join(self.work, "train_fast"), "discrete", seed, sampled=True)
             os.rename(os.path.join(d, "eval.log"), os.path.join(d, "eval-deterministic.log"))
+            _write(os.path.join(d, "eval-sampled.log"),
+                   _eval_line(100, "stochastic", 255.0, 97, " (temperature 0.5)"))
+            _write(os.path.join(d, "eval-temperature-1.txt"),
+                   _eval_line(100, "stochastic", 201.0, 50))
         line = self._row("`fast` preset")
         self.assertIn("seeds 102, 110: 2/2 solved", line)
-        self.assertIn("sampled eval (100 ep.) median 250.0", line)
+        self.assertIn("sampled eval (100 ep.) median 255.0, 97% ≥ 200", line)
         self.assertIn("deterministic eval (100 ep.) median 366.0", line)
 
     def test_fuzzing_counts_the_targets_that_crashed(self):
