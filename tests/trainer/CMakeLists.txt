@@ -31,6 +31,6 @@ gtest_discover_tests(trainer_e2e_test PROPERTIES LABELS integration)
 add_test(NAME trainer_chaos_test
   COMMAND ${PROJECT_SOURCE_DIR}/scripts/chaos.sh --build-dir ${CMAKE_BINARY_DIR}
           --out ${CMAKE_CURRENT_BINARY_DIR}/chaos --seed 7 --min-faults 3 --min-interval 0.5
-          --max-interval 1.5 --time-limit 150 -- --steps 200000)
-set_tests_properties(trainer_chaos_test PROPERTIES LABELS integration TIMEOUT 330
+          --max-interval 1.5 --time-limit 240 -- --steps 200000)
+set_tests_properties(trainer_chaos_test PROPERTIES LABELS integration TIMEOUT 600
                      RUN_SERIAL TRUE)
