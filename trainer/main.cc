@@ -321,11 +321,6 @@ int main(int argc, char** argv) {
       ->check(lander::cli::Between(0.0, 0.0) | lander::cli::Between(200.0, 400.0))
       ->capture_default_str();
   train
-      ->add_flag("--anneal-over-selection,!--no-anneal-over-selection",
-                 options.anneal_over_selection,
-                 "once solved, anneal the learning rate to 0 over the selection phase")
-      ->capture_default_str();
-  train
       ->add_option("--validate-every", options.validate_every,
                    "updates between validations (default: 10, --continuous 3)")
       ->check(lander::cli::Between(1, 1000000));

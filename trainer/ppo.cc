@@ -39,6 +39,12 @@ PpoConfig FastPpoDefaults(bool continuous) {
   // docs/trainer.md, "The kept policy's temperature". Not the initialiser, for the same
   // reason as above.
   c.eval_temperature = kEvalTemperature;
+  // Discrete: with the learning rate annealed to 0 over the selection phase, the kept policy
+  // fails a quarter fewer sampled landings at that temperature and its weakest seed fails
+  // 1.2 % instead of 3.8 % (tuning seeds 1-20, 500 episodes each), for a point or two of
+  // mean return. The continuous lander failed twice as many: off. docs/trainer.md, "The
+  // learning rate over the selection phase". Not the initialiser, for the same reason.
+  c.anneal_over_selection = !continuous;
   if (!continuous) return c;
   // A unit-std Gaussian over actions the server clips to [-1, 1] is mostly noise: training
   // returns then lag far behind the mean action's and never reach the solve rule. The

@@ -58,13 +58,17 @@ struct PpoConfig {
   // the kept policy as users play it. Training, validation and the final exam always sample
   // at 1, the network's own distribution.
   double eval_temperature = 1;
+  // Once solved, anneal the learning rate (if annealed at all) from its value at the solve to
+  // 0 at the end of the selection phase, instead of at the end of the budget. The phase then
+  // cannot be extended (TrainOptions::select_until_score): training on would change nothing.
+  bool anneal_over_selection = false;
 };
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(
     PpoConfig, num_envs, rollout_steps, selection_rollout_steps, epochs, minibatches, learning_rate,
     anneal_learning_rate, gamma, gae_lambda, clip, value_coef, entropy_coef, selection_entropy_coef,
     max_grad_norm, adam_eps, normalize_advantages, normalize_rewards, normalize_observations,
-    hidden, activation, initial_log_std, squash, eval_temperature)
+    hidden, activation, initial_log_std, squash, eval_temperature, anneal_over_selection)
 
 // The fast preset's eval temperature (PpoConfig::eval_temperature), both variants.
 inline constexpr double kEvalTemperature = 0.5;

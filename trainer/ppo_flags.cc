@@ -69,6 +69,10 @@ void FastPpoFlags::Add(CLI::App* app) {
   Bind(app, "--clip", &PpoConfig::clip, "PPO clip range")->check(cli::Between(1e-9, 10.0));
   Bind(app, "--ent-coef", &PpoConfig::entropy_coef, "entropy bonus")
       ->check(cli::Between(0.0, 10.0));
+  Bind(app, "--anneal-over-selection,!--no-anneal-over-selection",
+       &PpoConfig::anneal_over_selection,
+       "once solved, anneal the learning rate to 0 over the selection phase (which then is "
+       "not extended: --select-until-score has no effect)");
   Bind(app, "--selection-ent-coef", &PpoConfig::selection_entropy_coef,
        "once solved, anneal the entropy bonus linearly to this over the selection phase "
        "(-1 = keep --ent-coef)")

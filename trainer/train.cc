@@ -226,6 +226,8 @@ class TrainingRun {
   bool GoodEnoughToStop() const;
   // Says once, when select_steps are done, that the phase goes on for the bar.
   void AnnounceExtension();
+  // The fast preset's PpoConfig::anneal_over_selection.
+  bool AnnealsOverSelection() const { return !article_ && o_.fast.anneal_over_selection; }
   // The fraction of the budget spent, for the learning-rate schedule.
   double BudgetFraction() const;
   // The fraction of the selection phase done (-1 before the solve, or without a phase that
@@ -531,9 +533,10 @@ int64_t TrainingRun::StepsSinceSolve() const {
 }
 
 bool TrainingRun::GoodEnoughToStop() const {
-  // With anneal_over_selection the learning rate is 0 by then: training on would change nothing.
+  // Annealed over the selection, the learning rate is 0 by then: training on would change
+  // nothing.
   if (o_.select_until_score == 0 || select_steps_ <= 0 || validation_off_ ||
-      o_.anneal_over_selection) {
+      AnnealsOverSelection()) {
     return true;
   }
   const ValidationRow* best = history_.BestValidation();
@@ -557,7 +560,7 @@ double TrainingRun::BudgetFraction() const {
   if (max_steps_ > 0) {
     fraction = static_cast<double>(env_steps_) / static_cast<double>(max_steps_);
   }
-  if (o_.anneal_over_selection && result_->solved && o_.stop_when_solved && select_steps_ > 0 &&
+  if (AnnealsOverSelection() && result_->solved && o_.stop_when_solved && select_steps_ > 0 &&
       max_steps_ > 0) {
     // From where the budget's schedule stood at the solve down to 0 at the selection's end.
     const double at_solve = std::min(

@@ -114,9 +114,6 @@ struct TrainOptions {
   // budget); 0 = stop at select_steps. Otherwise in [200, 400]: a bar under the solve rule's
   // 200 means nothing.
   double select_until_score = kSelectUntilScore;
-  // Once solved, anneal the learning rate (if annealed at all) from its value at the solve to 0
-  // at the end of the selection phase instead of the end of the budget (fast preset).
-  bool anneal_over_selection = false;
   // Updates between validations; < 0 takes the variant's default (ValidateEvery).
   int validate_every = -1;
   int validate_episodes = 32;  // envs (one deterministic episode each) per validation

@@ -38,7 +38,8 @@ TEST(FastPpoFlagsTest, EveryFlagGivenOverridesEitherVariant) {
       "--gamma 0.99 --gae-lambda 0.9 --clip 0.3 --ent-coef 0.02 --selection-ent-coef 0.001 "
       "--vf-coef 0.7 "
       "--max-grad-norm 0.9 --adam-eps 1e-7 --no-adv-norm --no-reward-norm --no-obs-norm "
-      "--hidden 32,16 --activation tanh --init-log-std -0.3 --squash tanh --eval-temperature 0.8";
+      "--hidden 32,16 --activation tanh --init-log-std -0.3 --squash tanh --eval-temperature 0.8 "
+      "--no-anneal-over-selection";
   for (const std::string variant : {"", "--continuous "}) {
     PpoConfig c;
     ASSERT_TRUE(Parse(variant + flags, &c).ok());
@@ -65,6 +66,7 @@ TEST(FastPpoFlagsTest, EveryFlagGivenOverridesEitherVariant) {
     EXPECT_EQ(c.initial_log_std, -0.3);
     EXPECT_EQ(c.squash, "tanh");
     EXPECT_EQ(c.eval_temperature, 0.8);
+    EXPECT_FALSE(c.anneal_over_selection);
   }
 }
 

@@ -409,6 +409,13 @@ TEST(PpoConfigTest, JsonRoundTripKeepsTheContinuousSettings) {
   EXPECT_EQ(back.eval_temperature, kEvalTemperature);
   j.erase("eval_temperature");
   EXPECT_EQ(j.get<PpoConfig>().eval_temperature, 1);
+  // Before the learning rate annealed over the selection phase, it annealed over the budget;
+  // the discrete lander's default anneals over the phase, the continuous one's does not.
+  EXPECT_FALSE(back.anneal_over_selection);
+  nlohmann::json discrete = FastPpoDefaults(/*continuous=*/false);
+  EXPECT_TRUE(discrete.get<PpoConfig>().anneal_over_selection);
+  discrete.erase("anneal_over_selection");
+  EXPECT_FALSE(discrete.get<PpoConfig>().anneal_over_selection);
   EXPECT_EQ(FastPolicySpec(back, true).squash, ActionSquash::kTanh);
 }
 

@@ -486,6 +486,19 @@ TEST_F(TrainTest, SelectionGoesOnUnderTheBarForAtMostAsLongAgain) {
   ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &met).ok());
   EXPECT_EQ(met.env_steps, 5 * 256);
   EXPECT_EQ(quiet.str().find("Selection phase extended"), std::string::npos) << quiet.str();
+
+  // Annealed to 0 over the phase, the learning rate would leave nothing to train on with: the
+  // phase ends at select_steps under the bar too.
+  o.select_until_score = 260;
+  o.fast.anneal_over_selection = true;
+  o.output_dir = (dir_ / "annealed").string();
+  std::ostringstream annealed_out;
+  o.out = &annealed_out;
+  TrainResult annealed;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &annealed).ok());
+  EXPECT_EQ(annealed.env_steps, 5 * 256);
+  EXPECT_EQ(annealed_out.str().find("Selection phase extended"), std::string::npos)
+      << annealed_out.str();
 }
 
 TEST_F(TrainTest, SelectionBarOutsideItsRangeIsRefused) {
@@ -539,7 +552,7 @@ TEST_F(TrainTest, AnnealOverSelectionEndsTheLearningRateWithTheSelection) {
   TrainOptions o = Tiny();
   o.max_env_steps = 10000;
   o.select_steps = 1024;  // ends after update 6 (1536 >= 500 + 1024)
-  o.anneal_over_selection = true;
+  o.fast.anneal_over_selection = true;
   TrainResult r;
   ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
   ASSERT_EQ(r.solved_at_env_steps, 500);
@@ -552,7 +565,7 @@ TEST_F(TrainTest, AnnealOverSelectionEndsTheLearningRateWithTheSelection) {
     const double done = ((k - 1) * 256.0 - 500) / 1024;
     EXPECT_NEAR(u[k - 1].stats.learning_rate, lr * (1 - (0.05 + 0.95 * done)), 1e-12) << k;
   }
-  o.anneal_over_selection = false;
+  o.fast.anneal_over_selection = false;
   TrainResult plain;
   ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &plain).ok());
   EXPECT_NEAR(plain.history.updates().back().stats.learning_rate, lr * (1 - 1280.0 / 10000), 1e-12);
