@@ -478,27 +478,24 @@ TEST_F(TrainTest, SelectionGoesOnUnderTheBarForAtMostAsLongAgain) {
   ASSERT_NE(text.find(said), std::string::npos) << text;
   EXPECT_EQ(text.find(said), text.rfind(said)) << text;
 
+  // A run that is not extended ends with the phase, in update 5, and says nothing of it.
+  const auto expect_not_extended = [&](TrainOptions options, const std::string& sub) {
+    options.output_dir = (dir_ / sub).string();
+    std::ostringstream quiet;
+    options.out = &quiet;
+    TrainResult ended;
+    ASSERT_TRUE(Train(options, &generous, nullptr, nullptr, &ended).ok()) << sub;
+    EXPECT_EQ(ended.env_steps, 5 * 256) << sub;
+    EXPECT_EQ(quiet.str().find("Selection phase extended"), std::string::npos) << quiet.str();
+  };
   o.select_until_score = 250;
-  o.output_dir = (dir_ / "met").string();
-  std::ostringstream quiet;
-  o.out = &quiet;
-  TrainResult met;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &met).ok());
-  EXPECT_EQ(met.env_steps, 5 * 256);
-  EXPECT_EQ(quiet.str().find("Selection phase extended"), std::string::npos) << quiet.str();
+  expect_not_extended(o, "met");
 
   // Annealed to 0 over the phase, the learning rate would leave nothing to train on with: the
   // phase ends at select_steps under the bar too.
   o.select_until_score = 260;
   o.fast.anneal_over_selection = true;
-  o.output_dir = (dir_ / "annealed").string();
-  std::ostringstream annealed_out;
-  o.out = &annealed_out;
-  TrainResult annealed;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &annealed).ok());
-  EXPECT_EQ(annealed.env_steps, 5 * 256);
-  EXPECT_EQ(annealed_out.str().find("Selection phase extended"), std::string::npos)
-      << annealed_out.str();
+  expect_not_extended(o, "annealed");
 }
 
 TEST_F(TrainTest, SelectionBarOutsideItsRangeIsRefused) {
