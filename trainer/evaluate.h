@@ -39,7 +39,8 @@ struct EvalOptions {
   uint64_t seed = 10000;
   // Non-empty: an animated GIF of the first episodes goes there (render::ReplayRecorder: an
   // in-process replay of the env's seed and actions, checked against every observation).
-  std::string record;
+  // The initialiser lets designated initialisers omit it (GCC's -Wmissing-field-initializers).
+  std::string record{};
   // Print only the summary line, not one "Test Episode" line per episode.
   bool summary_only = false;
   std::ostream* out = nullptr;  // null = std::cout

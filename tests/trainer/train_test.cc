@@ -1050,7 +1050,6 @@ TEST_F(TrainTest, EvalPrintsEveryTestEpisodeAndASummary) {
                   .episodes = 3,
                   .deterministic = deterministic,
                   .seed = 42,
-                  .record = "",
                   .out = &out};
     EvalResult result;
     ASSERT_TRUE(Evaluate(e, local_.get(), &result).ok());
