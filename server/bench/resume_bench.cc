@@ -92,7 +92,7 @@ void HoverActions(const google::protobuf::RepeatedField<float>& obs, v1::StepReq
   }
 }
 
-// Runs 16 envs 1,000 hovering steps deep; returns the Make that rebuilds them (empty if an
+// Runs num_envs envs `depth` hovering steps deep; returns the Make that rebuilds them (empty if an
 // episode ended, which would make the figure not the one asked for).
 v1::MakeRequest JournalDeepEpisodes(RequestRunner* runner, int num_envs, int depth) {
   v1::MakeRequest make;
@@ -162,11 +162,10 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-int BenchRebuild(RequestRunner* runner, int repeats) {
-  constexpr int kEnvs = 16;
+int BenchRebuild(RequestRunner* runner, int envs, int repeats) {
   constexpr int kDepth = 1000;
-  const v1::MakeRequest rebuild = JournalDeepEpisodes(runner, kEnvs, kDepth);
-  if (rebuild.resume_size() != kEnvs) {
+  const v1::MakeRequest rebuild = JournalDeepEpisodes(runner, envs, kDepth);
+  if (rebuild.resume_size() != envs) {
     std::fprintf(stderr, "an episode ended before %d steps: no rebuild to time\n", kDepth);
     return 1;
   }
@@ -189,7 +188,7 @@ int BenchRebuild(RequestRunner* runner, int repeats) {
       "rebuild of %d envs x %d steps: wall median %.1f ms (min %.1f, max %.1f, %d runs), CPU "
       "median %.1f ms; the same steps as %d Step requests: CPU median %.1f ms; rebuild/steps "
       "CPU %.2f\n",
-      kEnvs, kDepth, Median(ms), *std::min_element(ms.begin(), ms.end()),
+      envs, kDepth, Median(ms), *std::min_element(ms.begin(), ms.end()),
       *std::max_element(ms.begin(), ms.end()), repeats, Median(cpu_ms), kDepth, Median(as_steps_ms),
       Median(cpu_ms) / Median(as_steps_ms));
   return 0;
@@ -241,10 +240,16 @@ void BenchJournal(RequestRunner* runner, int num_envs, int steps, int rounds) {
 
 int main(int argc, char** argv) {
   int workers = 2;
+  int envs = 16;
   int repeats = 10;
   int rounds = 20;
   CLI::App app{"lander_resume_bench: rebuild time and journal overhead (issue 17)"};
   app.add_option("--workers", workers, "Worker pool threads")->capture_default_str();
+  // Fewer envs than 16 on fewer workers time one worker's share of a 16-env rebuild on a
+  // machine with more free cores (e.g. --envs 4 --workers 1: a 4-core machine's share).
+  app.add_option("--envs", envs, "Envs in the rebuilt vector")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
   app.add_option("--repeats", repeats, "Rebuilds to time")->capture_default_str();
   app.add_option("--rounds", rounds, "Alternating off/on rounds per batch size")
       ->capture_default_str();
@@ -254,7 +259,7 @@ int main(int argc, char** argv) {
   lander::WorkerPool pool(workers);
   lander::server::EnvRegistry registry(limits, nullptr);
   lander::server::RequestRunner runner(limits, &registry, &pool, nullptr);
-  if (const int rc = lander::server::BenchRebuild(&runner, std::max(1, repeats)); rc != 0)
+  if (const int rc = lander::server::BenchRebuild(&runner, envs, std::max(1, repeats)); rc != 0)
     return rc;
   lander::server::BenchJournal(&runner, 64, 100, rounds);
   lander::server::BenchJournal(&runner, 1, 2000, rounds);
