@@ -26,6 +26,7 @@
 #include "lander/v1/lander.pb.h"
 #include "server/env_registry.h"
 #include "server/request_runner.h"
+#include "server/sim/cli_checks.h"
 #include "server/sim/heuristic.h"
 #include "server/sim/worker_pool.h"
 
@@ -244,23 +245,27 @@ int main(int argc, char** argv) {
   int repeats = 10;
   int rounds = 20;
   CLI::App app{"lander_resume_bench: rebuild time and journal overhead (issue 17)"};
-  app.add_option("--workers", workers, "Worker pool threads")->capture_default_str();
+  app.add_option("--workers", workers, "Worker pool threads")
+      ->capture_default_str()
+      ->check(lander::cli::Between(1, 256));
   // Fewer envs than 16 on fewer workers time one worker's share of a 16-env rebuild on a
   // machine with more free cores (e.g. --envs 4 --workers 1: a 4-core machine's share).
   app.add_option("--envs", envs, "Envs in the rebuilt vector")
       ->capture_default_str()
-      ->check(CLI::Range(1, 256));
-  app.add_option("--repeats", repeats, "Rebuilds to time")->capture_default_str();
+      ->check(lander::cli::Between(1, 256));
+  app.add_option("--repeats", repeats, "Rebuilds to time")
+      ->capture_default_str()
+      ->check(lander::cli::Between(1, 10000));
   app.add_option("--rounds", rounds, "Alternating off/on rounds per batch size")
-      ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+      ->capture_default_str()
+      ->check(lander::cli::Between(1, 10000));
+  if (const auto exit_code = lander::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
   spdlog::set_level(spdlog::level::warn);
   const lander::server::ServerLimits limits{.lease_timeout_seconds = 0};
   lander::WorkerPool pool(workers);
   lander::server::EnvRegistry registry(limits, nullptr);
   lander::server::RequestRunner runner(limits, &registry, &pool, nullptr);
-  if (const int rc = lander::server::BenchRebuild(&runner, envs, std::max(1, repeats)); rc != 0)
-    return rc;
+  if (const int rc = lander::server::BenchRebuild(&runner, envs, repeats); rc != 0) return rc;
   lander::server::BenchJournal(&runner, 64, 100, rounds);
   lander::server::BenchJournal(&runner, 1, 2000, rounds);
   return 0;

@@ -6,8 +6,8 @@
 // epochs divided by the update's wall-clock time; the rollout is filled with random data of
 // the right shapes, since the arithmetic does not depend on the values.
 //
-//   learner_bench [--envs 16] [--rollout-steps 128] [--epochs 10] [--minibatches 4]
-//                 [--hidden 64,64] [--activation tanh] [--updates 30] [--continuous]
+//   learner_bench [--updates 30] [--continuous] [lander-train's fast-preset flags: --envs 16
+//                 --rollout-steps 64 --epochs 10 --minibatches 8 --hidden 64,64 ...]
 
 #include <time.h>
 
@@ -16,10 +16,12 @@
 #include <chrono>
 #include <cstdio>
 #include <random>
-#include <sstream>
+#include <string>
 #include <vector>
 
+#include "server/sim/cli_checks.h"
 #include "trainer/ppo.h"
+#include "trainer/ppo_flags.h"
 
 namespace {
 
@@ -36,27 +38,26 @@ double ThreadCpuSeconds() {
 int main(int argc, char** argv) {
   using lander::trainer::FastPpo;
   using lander::trainer::PpoConfig;
-  PpoConfig config;
   int updates = 30;
   bool continuous = false;
-  std::string hidden = "64,64";
   CLI::App app{"PPO learner throughput (one thread)"};
-  app.add_option("--envs", config.num_envs)->capture_default_str();
-  app.add_option("--rollout-steps", config.rollout_steps)->capture_default_str();
-  app.add_option("--epochs", config.epochs)->capture_default_str();
-  app.add_option("--minibatches", config.minibatches)->capture_default_str();
-  app.add_option("--hidden", hidden)->capture_default_str();
+  lander::trainer::FastPpoFlags ppo_flags;  // lander-train's own flags and defaults
+  ppo_flags.Add(&app);
   app.add_option("--updates", updates, "timed updates (after 2 warm-up ones)")
-      ->capture_default_str();
-  app.add_flag("--continuous", continuous);
-  app.add_option("--activation", config.activation)->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
-  config.hidden.clear();
-  std::stringstream widths(hidden);
-  for (std::string w; std::getline(widths, w, ',');) config.hidden.push_back(std::stoi(w));
-  if (const lander::Status s = lander::trainer::ValidatePpoConfig(config); !s.ok()) {
+      ->capture_default_str()
+      ->check(lander::cli::Between(1, 100000));
+  app.add_flag("--continuous", continuous, "the continuous lander's networks and defaults");
+  if (const auto exit_code = lander::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
+  PpoConfig config;
+  lander::Status s = ppo_flags.Resolve(continuous, &config);
+  if (s.ok()) s = lander::trainer::ValidatePpoConfig(config);
+  if (!s.ok()) {
     std::fprintf(stderr, "%s\n", s.ToString().c_str());
     return 2;
+  }
+  std::string hidden;
+  for (const int width : config.hidden) {
+    hidden += (hidden.empty() ? "" : ",") + std::to_string(width);
   }
 
   FastPpo ppo(config, continuous, 1);
