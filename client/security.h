@@ -20,11 +20,12 @@ namespace lander {
 
 inline constexpr char kTokenEnvironmentVariable[] = "LANDER_TOKEN";
 
+// The {} initialisers let designated initialisers name only the files they set.
 struct SecurityFiles {
-  std::string tls_ca;      // PEM CA bundle to trust; setting any tls_* turns TLS on
-  std::string tls_cert;    // PEM client certificate, for mutual TLS
-  std::string tls_key;     // its private key
-  std::string token_file;  // first line = the token; empty: $LANDER_TOKEN, if set
+  std::string tls_ca{};      // PEM CA bundle to trust; setting any tls_* turns TLS on
+  std::string tls_cert{};    // PEM client certificate, for mutual TLS
+  std::string tls_key{};     // its private key
+  std::string token_file{};  // first line = the token; empty: $LANDER_TOKEN, if set
 };
 
 // Reads the files. INVALID_ARGUMENT (naming the file or flag) for an unreadable or empty file,

@@ -14,6 +14,7 @@
 
 #include <fuzzer/FuzzedDataProvider.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -84,9 +85,12 @@ bool SameResults(const VectorStep& a, const VectorStep& b) {
     if (!equal) std::fprintf(stderr, "%s differ\n", what);
     return equal;
   };
-  return same("observations", a.observations, b.observations) &
-         same("rewards", a.rewards, b.rewards) & same("terminated", a.terminated, b.terminated) &
-         same("truncated", a.truncated, b.truncated) & same("has_final", a.has_final, b.has_final);
+  // Every field is compared (not short-circuited), so each difference is reported.
+  const bool results[] = {
+      same("observations", a.observations, b.observations), same("rewards", a.rewards, b.rewards),
+      same("terminated", a.terminated, b.terminated), same("truncated", a.truncated, b.truncated),
+      same("has_final", a.has_final, b.has_final)};
+  return std::all_of(std::begin(results), std::end(results), [](bool r) { return r; });
 }
 
 class Harness {

@@ -106,6 +106,20 @@ TEST(ListenAddressTest, PortsOutsideTheRangeAreRefused) {
   EXPECT_EQ(a.port, 65535);
 }
 
+TEST(ListenAddressTest, RefusalsQuoteTheAddressAndSayWhatIsWrong) {
+  ListenAddress a;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"127.0.0.1", "'127.0.0.1' has no port (expected HOST:PORT"},
+      {":50051", "':50051' has no host (expected HOST:PORT"},
+      {"[::1:50051", "'[::1:50051' has a malformed host (expected HOST:PORT"},
+      {"127.0.0.1:99999", "'127.0.0.1:99999': port '99999' is not a number in 0..65535 (expected"},
+  };
+  for (const auto& [text, want] : cases) {
+    const Status status = ParseListenAddress(text, &a);
+    EXPECT_NE(status.message().find(want), std::string::npos) << status.message();
+  }
+}
+
 TEST(ListenAddressTest, DialAddressIsWhatAClientDials) {
   ListenAddress a;
   ASSERT_TRUE(ParseListenAddress("unix:///tmp/x.sock", &a).ok());

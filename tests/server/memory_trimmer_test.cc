@@ -25,7 +25,8 @@ namespace {
 #define LANDER_SANITIZER_ALLOCATOR 1
 #endif
 
-double ResidentMiB() {
+// Unused where the sanitizers' allocator skips the test.
+[[maybe_unused]] double ResidentMiB() {
   std::ifstream statm("/proc/self/statm");
   long pages_total = 0, pages_resident = 0;
   statm >> pages_total >> pages_resident;

@@ -84,10 +84,10 @@ TEST(FastPpoFlagsTest, OneFlagChangesOneFieldOfTheContinuousDefaults) {
 TEST(FastPpoFlagsTest, ABadWidthListIsAnError) {
   PpoConfig c;
   // Refused while parsing, by the flag's own check (server/sim/cli_checks.h).
-  EXPECT_THROW(Parse("--hidden 64,x", &c), CLI::ValidationError);
-  EXPECT_THROW(Parse("--hidden 64x", &c), CLI::ValidationError);
-  EXPECT_THROW(Parse("--hidden 0", &c), CLI::ValidationError);
-  EXPECT_THROW(Parse("--squash sigmoid", &c), CLI::ValidationError);
+  EXPECT_THROW((void)Parse("--hidden 64,x", &c), CLI::ValidationError);
+  EXPECT_THROW((void)Parse("--hidden 64x", &c), CLI::ValidationError);
+  EXPECT_THROW((void)Parse("--hidden 0", &c), CLI::ValidationError);
+  EXPECT_THROW((void)Parse("--squash sigmoid", &c), CLI::ValidationError);
 }
 
 }  // namespace
