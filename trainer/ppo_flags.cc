@@ -7,15 +7,21 @@
 #include "server/sim/cli_checks.h"
 
 namespace lander::trainer {
+
+std::string WidthList(const std::vector<int>& widths) {
+  std::string s;
+  for (const int w : widths) {
+    if (!s.empty()) s += ',';
+    s += std::to_string(w);
+  }
+  return s;
+}
+
 namespace {
 
 std::string Show(bool v) { return v ? "on" : "off"; }
 std::string Show(const std::string& v) { return v; }
-std::string Show(const std::vector<int>& widths) {
-  std::string s;
-  for (int w : widths) s += (s.empty() ? "" : ",") + std::to_string(w);
-  return s;
-}
+std::string Show(const std::vector<int>& widths) { return WidthList(widths); }
 template <typename T>
 std::string Show(const T& v) {
   std::ostringstream out;

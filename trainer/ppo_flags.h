@@ -21,6 +21,9 @@
 
 namespace lander::trainer {
 
+// Hidden layer widths as --hidden takes them: "64,64".
+std::string WidthList(const std::vector<int>& widths);
+
 class FastPpoFlags {
  public:
   // Adds the flags to `app`; the help of each shows both variants' defaults where they differ.

@@ -29,23 +29,21 @@ inline std::string CheckPort(std::string_view port, int min_port) {
 }
 
 // "" if `address` is HOST:PORT or [IPV6]:PORT with a port in [min_port, 65535], else why not.
-// (Messages are built by append: `"'" + std::string(...)` trips GCC 12's -Wrestrict false
-// positive at -O2, GCC bug 105329.)
 inline std::string CheckHostPort(std::string_view address, int min_port) {
   const std::string hint = " (expected HOST:PORT, e.g. 127.0.0.1:50051 or [::1]:50051)";
+  // Built by append: "'" + std::string(...) trips GCC 12's -Wrestrict false positive at -O2
+  // (GCC bug 105329).
+  const std::string quoted = std::string("'").append(address).append("'");
   const size_t colon = address.rfind(':');
-  if (colon == std::string_view::npos) {
-    return std::string("'").append(address).append("' has no port").append(hint);
-  }
+  if (colon == std::string_view::npos) return quoted + " has no port" + hint;
   const std::string_view host = address.substr(0, colon);
-  if (host.empty()) return std::string("'").append(address).append("' has no host").append(hint);
+  if (host.empty()) return quoted + " has no host" + hint;
   if (host.front() == '[' ? host.back() != ']' || host.size() < 3
                           : host.find_first_of("[]: \t") != std::string_view::npos) {
-    return std::string("'").append(address).append("' has a malformed host").append(hint);
+    return quoted + " has a malformed host" + hint;
   }
   const std::string port = CheckPort(address.substr(colon + 1), min_port);
-  return port.empty() ? ""
-                      : std::string("'").append(address).append("': ").append(port).append(hint);
+  return port.empty() ? "" : quoted + ": " + port + hint;
 }
 
 }  // namespace lander::cli

@@ -81,6 +81,14 @@ TEST(FastPpoFlagsTest, OneFlagChangesOneFieldOfTheContinuousDefaults) {
   EXPECT_EQ(c.initial_log_std, 0.0);
 }
 
+TEST(FastPpoFlagsTest, WidthListIsWhatHiddenTakes) {
+  EXPECT_EQ(WidthList({64, 32}), "64,32");
+  EXPECT_EQ(WidthList({7}), "7");
+  PpoConfig c;
+  ASSERT_TRUE(Parse("--hidden " + WidthList({48, 24, 12}), &c).ok());
+  EXPECT_EQ(c.hidden, (std::vector<int>{48, 24, 12}));
+}
+
 TEST(FastPpoFlagsTest, ABadWidthListIsAnError) {
   PpoConfig c;
   // Refused while parsing, by the flag's own check (server/sim/cli_checks.h).

@@ -74,11 +74,7 @@ UpdateTimes TimeUpdates(lander::trainer::FastPpo* ppo, int updates) {
 
 void PrintTimes(const lander::trainer::PpoConfig& config, bool continuous, int samples, int updates,
                 const UpdateTimes& t) {
-  std::string hidden;
-  for (const int width : config.hidden) {
-    if (!hidden.empty()) hidden += ',';
-    hidden += std::to_string(width);
-  }
+  const std::string hidden = lander::trainer::WidthList(config.hidden);
   const double sample_gradients = static_cast<double>(samples) * config.epochs;
   std::printf(
       "PPO update, %s MLP %s (actor + critic), %d samples x %d epochs, minibatch %d, "
