@@ -11,6 +11,7 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "trainer/evaluate.h"
@@ -253,16 +254,23 @@ class TrainingRun {
   bool ExamOn() const { return exam_candidates_ >= 2 && !o_.output_dir.empty(); }
   std::string OutputPath(const std::string& name) const;
   std::string CandidatePath(int64_t env_steps) const;
-  // Keeps the latest validation's policy in candidates/ if it is among the exam_candidates
-  // best so far, and drops the one it displaced. A file not written is only warned about.
-  void KeepCandidate();
+  // Whether the latest validation's policy is among the exam_candidates best so far.
+  bool IsCandidate() const;
+  // Writes `state` (the latest validation's) to candidates/ and drops the candidate it
+  // displaced. A file not written is only warned about.
+  void KeepCandidate(const Checkpoint& state);
   // Examines the candidates and makes the winner best.bin. A stop request or an error ends
   // it early (warned about), leaving best.bin the best-validated policy.
   void FinalExam();
   Status Examine(const ValidationRow& candidate, Checkpoint* policy, ExamMark* mark);
 
-  // Checkpoints: `path` empty writes nothing.
+  // The whole state (settings, counters, history, the algorithm's tensors): what every
+  // checkpoint file holds.
+  Checkpoint Snapshot();
+  // Checkpoints: `path` empty writes nothing. SaveTo takes a snapshot; WriteState writes one
+  // already taken, so that a policy written to two files is serialised once.
   Status SaveTo(const std::string& path);
+  Status WriteState(const std::string& path, const Checkpoint& state);
   void MaybeCheckpoint();
   void ProgressLine(double steps_per_second);
   // The final files: progress line, checkpoint, CSVs, plot; fills the result's totals.
@@ -626,10 +634,13 @@ Status TrainingRun::ValidateAndKeepBest() {
   if (metrics_ != nullptr) {
     metrics_->OnValidation(row.score(), history_.BestValidation()->score());
   }
+  const bool candidate = ExamOn() && IsCandidate();
+  std::optional<Checkpoint> state;  // taken once, for best.bin and the candidate alike
+  if ((best || candidate) && !o_.output_dir.empty()) state = Snapshot();
   bool written = false;
-  if (best && !o_.output_dir.empty()) {
+  if (best && state) {
     const std::string path = OutputPath(kBestCheckpointFileName);
-    const Status saved = SaveTo(path);
+    const Status saved = WriteState(path, *state);
     if (saved.ok()) {
       result_->best_path = path;
       result_->kept_env_steps = row.env_steps;
@@ -651,7 +662,7 @@ Status TrainingRun::ValidateAndKeepBest() {
   }
   out_ << buf << (best ? (written ? ", the best so far: best.bin" : ", the best so far") : "")
        << std::endl;
-  if (ExamOn()) KeepCandidate();
+  if (candidate) KeepCandidate(*state);
   return Status::Ok();
 }
 
@@ -686,13 +697,17 @@ std::string TrainingRun::CandidatePath(int64_t env_steps) const {
       .string();
 }
 
-void TrainingRun::KeepCandidate() {
+bool TrainingRun::IsCandidate() const {
+  const std::vector<const ValidationRow*> best = history_.BestValidations(exam_candidates_);
+  return std::find(best.begin(), best.end(), &history_.validations().back()) != best.end();
+}
+
+void TrainingRun::KeepCandidate(const Checkpoint& state) {
   const std::vector<const ValidationRow*> best = history_.BestValidations(exam_candidates_ + 1);
-  const auto rank = std::find(best.begin(), best.end(), &history_.validations().back());
-  if (rank - best.begin() >= exam_candidates_) return;  // not among the candidates
   std::error_code ec;
   std::filesystem::create_directories(OutputPath(kCandidatesDirName), ec);
-  const Status saved = SaveTo(CandidatePath(history_.validations().back().env_steps));
+  const Status saved =
+      WriteState(CandidatePath(history_.validations().back().env_steps), state);
   if (!saved.ok()) spdlog::warn("exam candidate not written: {}", saved.ToString());
   if (static_cast<int>(best.size()) > exam_candidates_) {
     std::filesystem::remove(CandidatePath(best.back()->env_steps), ec);  // displaced
@@ -765,9 +780,20 @@ Status TrainingRun::Examine(const ValidationRow& candidate, Checkpoint* policy, 
                            &mark->sampled);
 }
 
-// Writes the whole state (settings, counters, history, the algorithm's tensors) atomically.
 Status TrainingRun::SaveTo(const std::string& path) {
   if (path.empty()) return Status::Ok();
+  return WriteState(path, Snapshot());
+}
+
+// Atomically (WriteCheckpoint).
+Status TrainingRun::WriteState(const std::string& path, const Checkpoint& state) {
+  if (path.empty()) return Status::Ok();
+  LANDER_RETURN_IF_ERROR(WriteCheckpoint(path, state));
+  if (metrics_ != nullptr) metrics_->OnCheckpoint();
+  return Status::Ok();
+}
+
+Checkpoint TrainingRun::Snapshot() {
   Checkpoint c;
   c.header["format"] = "lander-train checkpoint";
   c.header["preset"] = o_.preset;
@@ -786,9 +812,7 @@ Status TrainingRun::SaveTo(const std::string& path) {
                           {"validation_env_steps", result_->validation_env_steps}};
   c.header["history"] = history_.ToJson();
   algorithm_->Save(&c);
-  LANDER_RETURN_IF_ERROR(WriteCheckpoint(path, c));
-  if (metrics_ != nullptr) metrics_->OnCheckpoint();
-  return Status::Ok();
+  return c;
 }
 
 // Every checkpoint_every iterations; a checkpoint that cannot be written is only warned about.
