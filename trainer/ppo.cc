@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <numeric>
 
+#include "server/sim/quoted.h"
 #include "trainer/nn/distributions.h"
 #include "trainer/nn/losses.h"
 #include "trainer/rollout.h"
@@ -110,10 +111,10 @@ Status ValidatePpoConfig(const PpoConfig& c) {
   if (!(c.adam_eps > 0)) return bad("Adam eps must be > 0");
   if (c.hidden.empty()) return bad("at least one hidden layer is needed");
   if (c.squash != "clip" && c.squash != "tanh") {
-    return bad("squash must be clip or tanh, not '" + c.squash + "'");
+    return bad("squash must be clip or tanh, not " + Quoted(c.squash));
   }
   if (c.activation != "tanh" && c.activation != "relu") {
-    return bad("activation must be tanh or relu, not '" + c.activation + "'");
+    return bad("activation must be tanh or relu, not " + Quoted(c.activation));
   }
   if (c.hidden.size() > 16) return bad("at most 16 hidden layers");
   for (int h : c.hidden) {

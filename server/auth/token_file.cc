@@ -5,6 +5,8 @@
 #include <charconv>
 #include <set>
 
+#include "server/sim/quoted.h"
+
 namespace lander::server {
 namespace {
 
@@ -44,8 +46,7 @@ std::vector<std::string_view> SplitFields(std::string_view line) {
 // digest (or a token pasted by mistake) in a malformed field never reaches the log.
 std::string Shown(std::string_view field) {
   constexpr size_t kLongest = 24;  // far shorter than a digest (64) or a token make-token.sh makes
-  // Appends, not "'" + std::string(field): GCC 12 -Wrestrict false positive (bug 105329).
-  if (field.size() <= kLongest) return std::string("'").append(field).append("'");
+  if (field.size() <= kLongest) return Quoted(field);
   return "a " + std::to_string(field.size()) + "-character value";
 }
 

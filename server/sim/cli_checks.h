@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "server/sim/host_port.h"
+#include "server/sim/quoted.h"
 
 namespace lander::cli {
 
@@ -85,11 +86,11 @@ CLI::Validator Between(T low, T high) {
       [low, high, range](std::string& value) -> std::string {
         T x{};
         if (!CLI::detail::lexical_cast(value, x)) {
-          return "'" + value + "' is not " +
+          return Quoted(value) + " is not " +
                  (std::is_floating_point_v<T> ? "a number" : "a whole number") + " in " + range;
         }
         if constexpr (std::is_floating_point_v<T>) {
-          if (!std::isfinite(x)) return "'" + value + "' is not a finite number in " + range;
+          if (!std::isfinite(x)) return Quoted(value) + " is not a finite number in " + range;
         }
         if (x < low || x > high) return value + " is outside " + range;
         return "";
@@ -103,7 +104,7 @@ inline CLI::Validator Unsigned() {
       [](std::string& value) -> std::string {
         uint64_t x = 0;
         if (value.starts_with('-') || !CLI::detail::lexical_cast(value, x)) {
-          return "'" + value + "' is not a whole number in 0..18446744073709551615";
+          return Quoted(value) + " is not a whole number in 0..18446744073709551615";
         }
         return "";
       },
@@ -131,10 +132,10 @@ inline CLI::Validator OutputFile() {
         if (value.empty()) return "the path is empty";
         const fs::path path(value);
         std::error_code ec;
-        if (fs::is_directory(path, ec)) return "'" + value + "' is a directory, not a file";
+        if (fs::is_directory(path, ec)) return Quoted(value) + " is a directory, not a file";
         const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
         if (!fs::is_directory(dir, ec)) {
-          return "the directory of '" + value + "' (" + dir.string() + ") does not exist";
+          return "the directory of " + Quoted(value) + " (" + dir.string() + ") does not exist";
         }
         return "";
       },
@@ -148,7 +149,7 @@ inline CLI::Validator OutputDirectory() {
         std::error_code ec;
         if (value.empty()) return "the path is empty";
         if (std::filesystem::exists(value, ec) && !std::filesystem::is_directory(value, ec)) {
-          return "'" + value + "' exists and is not a directory";
+          return Quoted(value) + " exists and is not a directory";
         }
         return "";
       },

@@ -14,6 +14,8 @@
 #include <string>
 #include <string_view>
 
+#include "server/sim/quoted.h"
+
 namespace lander::cli {
 
 // "" if `port` is a decimal port number in [min_port, 65535], else why not.
@@ -22,8 +24,7 @@ inline std::string CheckPort(std::string_view port, int min_port) {
   const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), value);
   if (port.empty() || ec != std::errc() || end != port.data() + port.size() || value < min_port ||
       value > 65535) {
-    return "port '" + std::string(port) + "' is not a number in " + std::to_string(min_port) +
-           "..65535";
+    return "port " + Quoted(port) + " is not a number in " + std::to_string(min_port) + "..65535";
   }
   return "";
 }
@@ -31,9 +32,7 @@ inline std::string CheckPort(std::string_view port, int min_port) {
 // "" if `address` is HOST:PORT or [IPV6]:PORT with a port in [min_port, 65535], else why not.
 inline std::string CheckHostPort(std::string_view address, int min_port) {
   const std::string hint = " (expected HOST:PORT, e.g. 127.0.0.1:50051 or [::1]:50051)";
-  // Built by append: "'" + std::string(...) trips GCC 12's -Wrestrict false positive at -O2
-  // (GCC bug 105329).
-  const std::string quoted = std::string("'").append(address).append("'");
+  const std::string quoted = Quoted(address);
   const size_t colon = address.rfind(':');
   if (colon == std::string_view::npos) return quoted + " has no port" + hint;
   const std::string_view host = address.substr(0, colon);
