@@ -706,8 +706,7 @@ void TrainingRun::KeepCandidate(const Checkpoint& state) {
   const std::vector<const ValidationRow*> best = history_.BestValidations(exam_candidates_ + 1);
   std::error_code ec;
   std::filesystem::create_directories(OutputPath(kCandidatesDirName), ec);
-  const Status saved =
-      WriteState(CandidatePath(history_.validations().back().env_steps), state);
+  const Status saved = WriteState(CandidatePath(history_.validations().back().env_steps), state);
   if (!saved.ok()) spdlog::warn("exam candidate not written: {}", saved.ToString());
   if (static_cast<int>(best.size()) > exam_candidates_) {
     std::filesystem::remove(CandidatePath(best.back()->env_steps), ec);  // displaced
