@@ -2,7 +2,7 @@
 # with a non-zero exit and a message naming the flag, without a hang or a crash
 # (check_refusals.sh; one table of cases per binary).
 foreach(binary lander-server lander-client lander-train lander-sim lander-gif-frame
-               lander_resume_bench)
+               lander_resume_bench learner_bench)
   add_test(NAME cli_refusals_${binary}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_refusals.sh $<TARGET_FILE:${binary}>
             ${CMAKE_CURRENT_SOURCE_DIR}/${binary}.refusals)

@@ -10,7 +10,10 @@
 # name; FLAG is what the message must name; ARGS are the command line (split like shell words,
 # no quoting; '' stands for an empty argument). '#' starts a comment. Every flag that BINARY
 # --help (and SUBCOMMAND --help) lists must have a row, so a new flag without a check fails
-# this test.
+# this test. A row `include OTHER.refusals SCOPE` stands for OTHER's SCOPE rows whose flags
+# BINARY --help lists, run at BINARY's top level (their leading SCOPE word dropped): for a
+# binary that takes another's flags (learner_bench has lander-train train's PPO flags), so
+# one table holds each flag's cases.
 set -uo pipefail
 
 binary=$1
@@ -19,6 +22,33 @@ name=$(basename "$binary")
 failures=0
 rows=0
 declare -A covered
+
+flags_of() {  # help text on stdin -> one flag per line
+  grep -oE '^ +(-[A-Za-z], *)?--[A-Za-z0-9-]+' | grep -oE -- '--[A-Za-z0-9-]+' |
+    grep -vxE -- '--help|--version'
+}
+
+# The table's rows with its includes expanded.
+expand_table() {
+  local line file scope flag args top_flags
+  top_flags=$("$binary" --help 2>&1 | flags_of)
+  while IFS= read -r line; do
+    if [[ "$line" =~ ^include[[:space:]]+([^[:space:]]+)[[:space:]]+([^[:space:]]+) ]]; then
+      file="$(dirname "$table")/${BASH_REMATCH[1]}"
+      scope=${BASH_REMATCH[2]}
+      [[ -r "$file" ]] || { echo "- | $file | missing-included-table"; continue; }
+      while IFS='|' read -r s flag args; do
+        [[ "$(echo $s)" == "$scope" ]] || continue
+        flag=$(echo $flag)
+        grep -qxF -- "$flag" <<<"$top_flags" || continue
+        args=$(echo $args)
+        echo "- | $flag | ${args#"$scope" }"
+      done < <(sed 's/#.*//' "$file" | grep -v '^[[:space:]]*$')
+    else
+      echo "$line"
+    fi
+  done <"$table"
+}
 
 while IFS= read -r line; do
   line=${line%%#*}
@@ -53,13 +83,9 @@ while IFS= read -r line; do
   else
     echo "ok   $name ${argv[*]}: $(head -1 <<<"$output")"
   fi
-done <"$table"
+done < <(expand_table)
 
 # Every flag the help lists needs a row.
-flags_of() {  # help text on stdin -> one flag per line
-  grep -oE '^ +(-[A-Za-z], *)?--[A-Za-z0-9-]+' | grep -oE -- '--[A-Za-z0-9-]+' |
-    grep -vxE -- '--help|--version'
-}
 scopes=("-")
 mapfile -t subcommands < <("$binary" --help 2>&1 | sed -n '/^Subcommands:/,$p' | grep -oE '^  [a-z-]+' | tr -d ' ')
 scopes+=("${subcommands[@]}")
