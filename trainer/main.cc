@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "client/security_flags.h"
@@ -118,78 +119,236 @@ int Fail(const Status& status) {
   return 1;
 }
 
-int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::string& metrics_address,
-             const PushFlags& push, CLI::App* cmd) {
-  if (cmd->count("--resume") > 0) {
-    if (options.resume_from.empty()) {
-      if (options.output_dir.empty()) {
-        spdlog::error("--resume without a file needs --output (the folder of checkpoint.bin)");
-        return 2;
-      }
-      options.resume_from =
-          (std::filesystem::path(options.output_dir) / kCheckpointFileName).string();
-    } else if (options.output_dir.empty()) {
-      // Carry on writing next to the checkpoint.
-      const std::filesystem::path parent = std::filesystem::path(options.resume_from).parent_path();
-      options.output_dir = parent.empty() ? "." : parent.string();
-    }
+// The train subcommand's own flags, in the order --help lists them.
+void AddBudgetFlags(CLI::App* app, TrainOptions* options) {
+  app->add_option("--preset", options->preset, "fast (modern PPO) or article (the article's PPO)")
+      ->check(CLI::IsMember({kPresetFast, kPresetArticle}))
+      ->capture_default_str();
+  app->add_option("--seed", options->seed, "seed of the networks, sampling and env i (seed + i)")
+      ->check(lander::cli::Unsigned())
+      ->capture_default_str();
+  app->add_option("--steps", options->max_env_steps,
+                  "budget in env steps, all envs (default: fast 1000000, article none; 0 = none)")
+      ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
+  app->add_option("--episodes", options->max_episodes,
+                  "budget in episodes (default: fast none, article 3000; 0 = none)")
+      ->check(lander::cli::Between<int64_t>(0, 1000000000000));
+  app->add_flag("--stop-when-solved,!--no-stop-when-solved", options->stop_when_solved,
+                "stop once the mean of the last 100 returns reaches --solved-threshold")
+      ->capture_default_str();
+  app->add_option("--solved-threshold", options->solved_threshold, "the solve rule's mean return")
+      ->check(lander::cli::Between(-1000.0, 1000.0))
+      ->capture_default_str();
+}
+
+void AddSelectionFlags(CLI::App* app, TrainOptions* options) {
+  app->add_option("--select-steps", options->select_steps,
+                  "env steps trained after the solve, validating the policy and keeping the "
+                  "best in best.bin (default: fast 294912, article 0; "
+                  "0 = stop at the solve)")
+      ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
+  app->add_option("--select-until-score", options->select_until_score,
+                  "once --select-steps are done, go on training and validating until the best "
+                  "validation scores at least this, for at most as long again; 0 = off")
+      ->check(lander::cli::Between(0.0, 0.0) | lander::cli::Between(200.0, 400.0))
+      ->capture_default_str();
+  app->add_option("--validate-every", options->validate_every,
+                  "updates between validations (default: 10, --continuous 3)")
+      ->check(lander::cli::Between(1, 1000000));
+  app->add_option("--validate-episodes", options->validate_episodes,
+                  "deterministic episodes (envs) per validation")
+      ->check(lander::cli::Between(1, 1024))
+      ->capture_default_str();
+  app->add_option("--validate-sampled", options->validate_sampled_episodes,
+                  "sampled episodes (envs) per validation, ranked with the deterministic ones "
+                  "(0 = deterministic only)")
+      ->check(lander::cli::Between(0, 1024))
+      ->capture_default_str();
+  app->add_option("--exam-candidates", options->exam_candidates,
+                  "best-validated policies that sit a final exam when the selection phase "
+                  "ends; the exam's best becomes best.bin (default: 3, --continuous 0; 0 = "
+                  "none: the best-validated)")
+      ->check(lander::cli::Between(0, 16));
+  app->add_option("--exam-episodes", options->exam_episodes,
+                  "deterministic and as many sampled episodes per exam candidate")
+      ->check(lander::cli::Between(1, 1000))
+      ->capture_default_str();
+}
+
+void AddEnvFlags(CLI::App* app, TrainOptions* options) {
+  app->add_flag("--continuous", options->env.continuous,
+                "LunarLanderContinuous-v3 (2 throttles; fast preset)");
+  app->add_option("--gravity", options->env.gravity, "in (-12, 0)")
+      ->check(lander::cli::Between(-12.0, 0.0))
+      ->capture_default_str();
+  app->add_flag("--wind", options->env.enable_wind, "enable wind and turbulence");
+  app->add_option("--wind-power", options->env.wind_power)
+      ->check(lander::cli::Between(-lander::kMaxWindPower, lander::kMaxWindPower))
+      ->capture_default_str();
+  app->add_option("--turbulence-power", options->env.turbulence_power)
+      ->check(lander::cli::Between(-lander::kMaxTurbulencePower, lander::kMaxTurbulencePower))
+      ->capture_default_str();
+  app->add_option("--max-episode-steps", options->env.max_episode_steps, "the time limit")
+      ->check(lander::cli::Between(1, 10000000))
+      ->capture_default_str();
+}
+
+void AddOutputFlags(CLI::App* app, TrainOptions* options, std::string* metrics_address) {
+  app->add_option("--output", options->output_dir,
+                  "folder for checkpoint.bin, episodes.csv, updates.csv, training.png "
+                  "(default runs/<preset>-seed<seed>)")
+      ->check(lander::cli::OutputDirectory());
+  app->add_option("--metrics", *metrics_address,
+                  "Prometheus endpoint host:port (port 0 picks one; 'off' disables)")
+      ->check(CLI::IsMember({"off"}) | lander::cli::ListenAddress())
+      ->capture_default_str();
+  app->add_option("--resume", options->resume_from,
+                  "continue from this checkpoint (settings come from it); without a value, "
+                  "from <output>/checkpoint.bin")
+      ->check(CLI::ExistingFile)
+      ->expected(0, 1);
+  app->add_option("--checkpoint-every", options->checkpoint_every,
+                  "updates between checkpoints (0 = only at the end)")
+      ->check(lander::cli::Between(0, 1000000))
+      ->capture_default_str();
+  app->add_option("--log-every", options->log_every,
+                  "episodes between 'Epoch:' lines (default: article 10, fast 100; 0 = none)")
+      ->check(lander::cli::Between(0, 1000000000));
+  app->add_option("--progress-every", options->progress_every_seconds,
+                  "seconds between progress lines")
+      ->check(lander::cli::Between(0.0, 86400.0))
+      ->capture_default_str();
+  app->add_option("--retry-timeout", options->retry_timeout_seconds,
+                  "seconds to keep re-making envs after the server went away")
+      ->check(lander::cli::Between(0.0, 604800.0))
+      ->capture_default_str();
+}
+
+// Everything `lander-train train` reads from its command line.
+struct TrainFlags {
+  TrainOptions options;
+  EnvSourceFlags source;
+  PushFlags push;
+  std::string metrics_address = "127.0.0.1:9465";
+  bool no_plot = false;
+  FastPpoFlags fast;
+
+  void Add(CLI::App* app) {
+    source.Add(app);
+    push.Add(app);
+    AddBudgetFlags(app, &options);
+    AddSelectionFlags(app, &options);
+    AddEnvFlags(app, &options);
+    AddOutputFlags(app, &options, &metrics_address);
+    app->add_flag("--no-plot", no_plot, "skip the gnuplot PNG");
+    // Fast-preset hyperparameters, --envs among them; defaults per variant (--continuous).
+    fast.Add(app);
   }
-  // With --resume the checkpoint decides the preset, its settings and the env; flags that
-  // contradict it are an error rather than silently ignored.
-  if (!options.resume_from.empty()) {
-    lander::trainer::Checkpoint checkpoint;
-    Status s = ReadCheckpoint(options.resume_from, &checkpoint);
-    if (!s.ok()) return Fail(s);
-    TrainOptions saved;
-    s = SettingsFromCheckpoint(checkpoint, &saved);
-    if (!s.ok()) return Fail(s);
-    auto conflict = [&](const char* flag, const std::string& given, const std::string& stored) {
-      if (cmd->count(flag) > 0 && given != stored) {
-        spdlog::error("{} {} contradicts the checkpoint ({}); drop the flag to resume", flag, given,
-                      stored);
-        return true;
-      }
-      return false;
-    };
-    if (conflict("--preset", options.preset, saved.preset) ||
-        conflict("--continuous", options.env.continuous ? "on" : "off",
-                 saved.env.continuous ? "on" : "off") ||
-        conflict("--envs", std::to_string(options.fast.num_envs),
-                 std::to_string(saved.fast.num_envs)) ||
-        conflict("--seed", std::to_string(options.seed), std::to_string(saved.seed))) {
+};
+
+// Everything `lander-train eval` reads from its command line.
+struct EvalFlags {
+  EvalOptions options;
+  EnvSourceFlags source;
+
+  void Add(CLI::App* app) {
+    source.Add(app);
+    app->add_option("--checkpoint", options.checkpoint, "checkpoint file")
+        ->check(CLI::ExistingFile)
+        ->required();
+    app->add_option("--episodes", options.episodes, "test episodes")
+        ->check(lander::cli::Between(1, 1000000))
+        ->capture_default_str();
+    app->add_flag("--deterministic", options.deterministic,
+                  "take the most likely action instead of sampling");
+    app->add_option("--temperature", options.temperature,
+                    "sample at this temperature (1 = the network's own distribution; default: "
+                    "the checkpoint's --eval-temperature, 1 for the article preset)")
+        ->check(lander::cli::Between(kMinTemperature, kMaxTemperature));
+    app->add_option("--seed", options.seed, "env and sampling seed")
+        ->check(lander::cli::Unsigned())
+        ->capture_default_str();
+    app->add_flag("--summary-only", options.summary_only,
+                  "print only the summary line, not one line per episode");
+    app->add_option("--record", options.record,
+                    "write an animated GIF of the first 3 episodes to this file (every second "
+                    "frame, real time)")
+        ->check(lander::cli::OutputFile());
+  }
+};
+
+// Fills in --resume's paths: without a file, <output>/checkpoint.bin; with one and no
+// --output, the checkpoint's folder (the run carries on writing next to it). An exit code, or
+// nullopt to go on.
+std::optional<int> ResolveResumePaths(CLI::App* cmd, TrainOptions* options) {
+  if (cmd->count("--resume") == 0) return std::nullopt;
+  if (options->resume_from.empty()) {
+    if (options->output_dir.empty()) {
+      spdlog::error("--resume without a file needs --output (the folder of checkpoint.bin)");
       return 2;
     }
+    options->resume_from =
+        (std::filesystem::path(options->output_dir) / kCheckpointFileName).string();
+  } else if (options->output_dir.empty()) {
+    const std::filesystem::path parent = std::filesystem::path(options->resume_from).parent_path();
+    options->output_dir = parent.empty() ? "." : parent.string();
   }
-  if (options.output_dir.empty()) {
-    options.output_dir = "runs/" + options.preset + "-seed" + std::to_string(options.seed);
-  }
+  return std::nullopt;
+}
 
-  std::unique_ptr<TrainerMetrics> metrics;
-  if (!metrics_address.empty() && metrics_address != "off") {
-    Status s = TrainerMetrics::Serve(metrics_address, options.preset, &metrics);
-    if (!s.ok()) return Fail(s);
+// With --resume the checkpoint decides the preset, its settings and the env; flags that
+// contradict it are an error rather than silently ignored. An exit code, or nullopt to go on.
+std::optional<int> CheckResumeFlags(const TrainOptions& options, CLI::App* cmd) {
+  if (options.resume_from.empty()) return std::nullopt;
+  lander::trainer::Checkpoint checkpoint;
+  Status s = ReadCheckpoint(options.resume_from, &checkpoint);
+  if (!s.ok()) return Fail(s);
+  TrainOptions saved;
+  s = SettingsFromCheckpoint(checkpoint, &saved);
+  if (!s.ok()) return Fail(s);
+  auto conflict = [&](const char* flag, const std::string& given, const std::string& stored) {
+    if (cmd->count(flag) > 0 && given != stored) {
+      spdlog::error("{} {} contradicts the checkpoint ({}); drop the flag to resume", flag, given,
+                    stored);
+      return true;
+    }
+    return false;
+  };
+  if (conflict("--preset", options.preset, saved.preset) ||
+      conflict("--continuous", options.env.continuous ? "on" : "off",
+               saved.env.continuous ? "on" : "off") ||
+      conflict("--envs", std::to_string(options.fast.num_envs),
+               std::to_string(saved.fast.num_envs)) ||
+      conflict("--seed", std::to_string(options.seed), std::to_string(saved.seed))) {
+    return 2;
+  }
+  return std::nullopt;
+}
+
+// The metrics endpoint (or, with --metrics off, metrics nobody serves) and the Pushgateway
+// pusher if --pushgateway asks for one. An exit code, or nullopt to go on.
+std::optional<int> StartMetrics(const TrainFlags& flags, std::unique_ptr<TrainerMetrics>* metrics,
+                                std::unique_ptr<MetricsPusher>* pusher) {
+  const std::string& preset = flags.options.preset;
+  if (!flags.metrics_address.empty() && flags.metrics_address != "off") {
+    if (Status s = TrainerMetrics::Serve(flags.metrics_address, preset, metrics); !s.ok()) {
+      return Fail(s);
+    }
   } else {
-    metrics = std::make_unique<TrainerMetrics>(options.preset);
+    *metrics = std::make_unique<TrainerMetrics>(preset);
   }
-  std::unique_ptr<MetricsPusher> pusher;
-  if (!push.options.url.empty()) {
-    const Status s = MetricsPusher::Start(push.options, metrics->shared_registry(), &pusher);
-    if (!s.ok()) {
-      spdlog::error("{}", s.message());
-      return 2;
-    }
-    spdlog::info("pushing metrics to {}", pusher->group_url());
+  if (flags.push.options.url.empty()) return std::nullopt;
+  const Status s = MetricsPusher::Start(flags.push.options, (*metrics)->shared_registry(), pusher);
+  if (!s.ok()) {
+    spdlog::error("{}", s.message());
+    return 2;
   }
-  std::unique_ptr<EnvFactory> envs;
-  if (Status s = source.Make(&envs); !s.ok()) return Fail(s);
-  spdlog::info("lander-train {} preset, seed {}, envs on {}, output {}, metrics {}", options.preset,
-               options.seed, envs->Describe(), options.output_dir,
-               metrics->address().empty() ? "off" : "http://" + metrics->address() + "/metrics");
+  spdlog::info("pushing metrics to {}", (*pusher)->group_url());
+  return std::nullopt;
+}
 
-  InstallStopHandlers();
-  TrainResult result;
-  const Status status = Train(options, envs.get(), metrics.get(), &g_stop, &result);
-
+// summary.txt: the run's figures as key=value pairs on one line, for scripts.
+void WriteSummary(const TrainResult& result, const std::string& output_dir) {
   std::ostringstream summary;
   summary << "solved=" << (result.solved ? 1 : 0) << " interrupted=" << (result.interrupted ? 1 : 0)
           << " episodes=" << result.episodes << " env_steps=" << result.env_steps
@@ -207,16 +366,12 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
   }
   if (!result.best_path.empty()) summary << " kept_at_env_steps=" << result.kept_env_steps;
   if (result.examined) summary << " exam_score=" << result.exam_score;
-  if (!options.output_dir.empty()) {
-    std::ofstream(std::filesystem::path(options.output_dir) / "summary.txt")
-        << summary.str() << '\n';
-  }
-  if (pusher != nullptr && !result.ran) {
-    pusher->Stop();
-  } else if (pusher != nullptr && pusher->Finish()) {
-    spdlog::info("final metrics pushed to {}", pusher->group_url());
-  }
-  if (!status.ok()) return Fail(status);
+  std::ofstream(std::filesystem::path(output_dir) / "summary.txt") << summary.str() << '\n';
+}
+
+// The lines a person reads at the end: solved or not, the best validation and the kept
+// policy, and where the files are.
+void PrintOutcome(const TrainResult& result, const std::string& output_dir) {
   char line[256];
   if (result.solved) {
     std::snprintf(line, sizeof(line),
@@ -249,11 +404,63 @@ int RunTrain(TrainOptions options, const EnvSourceFlags& source, const std::stri
     std::cout << (result.best_path.empty() ? "" : "; policy: " + result.best_path) << std::endl;
   }
   if (!result.checkpoint_path.empty()) {
-    std::cout << "Checkpoint: " << result.checkpoint_path << "  History: " << options.output_dir
-              << "/{episodes,updates}.csv  Plot: " << options.output_dir << "/training.png"
-              << std::endl;
+    std::cout << "Checkpoint: " << result.checkpoint_path << "  History: " << output_dir
+              << "/{episodes,updates}.csv  Plot: " << output_dir << "/training.png" << std::endl;
   }
+}
+
+// Settings the flags cannot check one by one. An exit code, or nullopt to go on.
+std::optional<int> ResolveTrainFlags(CLI::App* cmd, TrainFlags* flags) {
+  TrainOptions& options = flags->options;
+  options.plot = !flags->no_plot;
+  if (const Status s = flags->fast.Resolve(options.env.continuous, &options.fast); !s.ok()) {
+    spdlog::error("{}", s.message());
+    return 2;
+  }
+  if (options.preset == kPresetArticle && cmd->count("--envs") > 0 && options.fast.num_envs != 1) {
+    spdlog::error("the article preset runs one env; drop --envs");
+    return 2;
+  }
+  if (const auto exit_code = ResolveResumePaths(cmd, &options)) return exit_code;
+  if (const auto exit_code = CheckResumeFlags(options, cmd)) return exit_code;
+  if (options.output_dir.empty()) {
+    options.output_dir = "runs/" + options.preset + "-seed" + std::to_string(options.seed);
+  }
+  return std::nullopt;
+}
+
+int RunTrain(CLI::App* cmd, TrainFlags* flags) {
+  if (const auto exit_code = ResolveTrainFlags(cmd, flags)) return *exit_code;
+  const TrainOptions& options = flags->options;
+  std::unique_ptr<TrainerMetrics> metrics;
+  std::unique_ptr<MetricsPusher> pusher;
+  if (const auto exit_code = StartMetrics(*flags, &metrics, &pusher)) return *exit_code;
+  std::unique_ptr<EnvFactory> envs;
+  if (Status s = flags->source.Make(&envs); !s.ok()) return Fail(s);
+  spdlog::info("lander-train {} preset, seed {}, envs on {}, output {}, metrics {}", options.preset,
+               options.seed, envs->Describe(), options.output_dir,
+               metrics->address().empty() ? "off" : "http://" + metrics->address() + "/metrics");
+
+  InstallStopHandlers();
+  TrainResult result;
+  const Status status = Train(options, envs.get(), metrics.get(), &g_stop, &result);
+  WriteSummary(result, options.output_dir);
+  if (pusher != nullptr && !result.ran) {
+    pusher->Stop();
+  } else if (pusher != nullptr && pusher->Finish()) {
+    spdlog::info("final metrics pushed to {}", pusher->group_url());
+  }
+  if (!status.ok()) return Fail(status);
+  PrintOutcome(result, options.output_dir);
   return 0;
+}
+
+int RunEval(const EvalFlags& flags) {
+  std::unique_ptr<EnvFactory> envs;
+  if (Status s = flags.source.Make(&envs); !s.ok()) return Fail(s);
+  EvalResult result;
+  const Status status = Evaluate(flags.options, envs.get(), &result);
+  return status.ok() ? 0 : Fail(status);
 }
 
 int RunCompare(const std::string& a, const std::string& b) {
@@ -276,158 +483,12 @@ int main(int argc, char** argv) {
 
   CLI::App app{"lander-train: PPO for LunarLander-v3 against lander-server"};
   app.require_subcommand(1);
-
-  // ---- train ----
   CLI::App* train = app.add_subcommand("train", "train an agent until solved or out of budget");
-  TrainOptions options;
-  EnvSourceFlags train_source;
-  train_source.Add(train);
-  PushFlags push;
-  push.Add(train);
-  std::string metrics_address = "127.0.0.1:9465";
-  bool no_plot = false;
-  FastPpoFlags fast_flags;
-  train->add_option("--preset", options.preset, "fast (modern PPO) or article (the article's PPO)")
-      ->check(CLI::IsMember({kPresetFast, kPresetArticle}))
-      ->capture_default_str();
-  train->add_option("--seed", options.seed, "seed of the networks, sampling and env i (seed + i)")
-      ->check(lander::cli::Unsigned())
-      ->capture_default_str();
-  train
-      ->add_option("--steps", options.max_env_steps,
-                   "budget in env steps, all envs (default: fast 1000000, article none; 0 = none)")
-      ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
-  train
-      ->add_option("--episodes", options.max_episodes,
-                   "budget in episodes (default: fast none, article 3000; 0 = none)")
-      ->check(lander::cli::Between<int64_t>(0, 1000000000000));
-  train
-      ->add_flag("--stop-when-solved,!--no-stop-when-solved", options.stop_when_solved,
-                 "stop once the mean of the last 100 returns reaches --solved-threshold")
-      ->capture_default_str();
-  train->add_option("--solved-threshold", options.solved_threshold, "the solve rule's mean return")
-      ->check(lander::cli::Between(-1000.0, 1000.0))
-      ->capture_default_str();
-  train
-      ->add_option("--select-steps", options.select_steps,
-                   "env steps trained after the solve, validating the policy and keeping the "
-                   "best in best.bin (default: fast 294912, article 0; "
-                   "0 = stop at the solve)")
-      ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
-  train
-      ->add_option("--select-until-score", options.select_until_score,
-                   "once --select-steps are done, go on training and validating until the best "
-                   "validation scores at least this, for at most as long again; 0 = off")
-      ->check(lander::cli::Between(0.0, 0.0) | lander::cli::Between(200.0, 400.0))
-      ->capture_default_str();
-  train
-      ->add_option("--validate-every", options.validate_every,
-                   "updates between validations (default: 10, --continuous 3)")
-      ->check(lander::cli::Between(1, 1000000));
-  train
-      ->add_option("--validate-episodes", options.validate_episodes,
-                   "deterministic episodes (envs) per validation")
-      ->check(lander::cli::Between(1, 1024))
-      ->capture_default_str();
-  train
-      ->add_option("--validate-sampled", options.validate_sampled_episodes,
-                   "sampled episodes (envs) per validation, ranked with the deterministic ones "
-                   "(0 = deterministic only)")
-      ->check(lander::cli::Between(0, 1024))
-      ->capture_default_str();
-  train
-      ->add_option("--exam-candidates", options.exam_candidates,
-                   "best-validated policies that sit a final exam when the selection phase "
-                   "ends; the exam's best becomes best.bin (default: 3, --continuous 0; 0 = "
-                   "none: the best-validated)")
-      ->check(lander::cli::Between(0, 16));
-  train
-      ->add_option("--exam-episodes", options.exam_episodes,
-                   "deterministic and as many sampled episodes per exam candidate")
-      ->check(lander::cli::Between(1, 1000))
-      ->capture_default_str();
-  train->add_flag("--continuous", options.env.continuous,
-                  "LunarLanderContinuous-v3 (2 throttles; fast preset)");
-  train->add_option("--gravity", options.env.gravity, "in (-12, 0)")
-      ->check(lander::cli::Between(-12.0, 0.0))
-      ->capture_default_str();
-  train->add_flag("--wind", options.env.enable_wind, "enable wind and turbulence");
-  train->add_option("--wind-power", options.env.wind_power)
-      ->check(lander::cli::Between(-lander::kMaxWindPower, lander::kMaxWindPower))
-      ->capture_default_str();
-  train->add_option("--turbulence-power", options.env.turbulence_power)
-      ->check(lander::cli::Between(-lander::kMaxTurbulencePower, lander::kMaxTurbulencePower))
-      ->capture_default_str();
-  train->add_option("--max-episode-steps", options.env.max_episode_steps, "the time limit")
-      ->check(lander::cli::Between(1, 10000000))
-      ->capture_default_str();
-  train
-      ->add_option("--output", options.output_dir,
-                   "folder for checkpoint.bin, episodes.csv, updates.csv, training.png "
-                   "(default runs/<preset>-seed<seed>)")
-      ->check(lander::cli::OutputDirectory());
-  train
-      ->add_option("--metrics", metrics_address,
-                   "Prometheus endpoint host:port (port 0 picks one; 'off' disables)")
-      ->check(CLI::IsMember({"off"}) | lander::cli::ListenAddress())
-      ->capture_default_str();
-  train
-      ->add_option("--resume", options.resume_from,
-                   "continue from this checkpoint (settings come from it); without a value, "
-                   "from <output>/checkpoint.bin")
-      ->check(CLI::ExistingFile)
-      ->expected(0, 1);
-  train
-      ->add_option("--checkpoint-every", options.checkpoint_every,
-                   "updates between checkpoints (0 = only at the end)")
-      ->check(lander::cli::Between(0, 1000000))
-      ->capture_default_str();
-  train
-      ->add_option("--log-every", options.log_every,
-                   "episodes between 'Epoch:' lines (default: article 10, fast 100; 0 = none)")
-      ->check(lander::cli::Between(0, 1000000000));
-  train
-      ->add_option("--progress-every", options.progress_every_seconds,
-                   "seconds between progress lines")
-      ->check(lander::cli::Between(0.0, 86400.0))
-      ->capture_default_str();
-  train
-      ->add_option("--retry-timeout", options.retry_timeout_seconds,
-                   "seconds to keep re-making envs after the server went away")
-      ->check(lander::cli::Between(0.0, 604800.0))
-      ->capture_default_str();
-  train->add_flag("--no-plot", no_plot, "skip the gnuplot PNG");
-  // Fast-preset hyperparameters, --envs among them; defaults per variant (--continuous).
-  fast_flags.Add(train);
-
-  // ---- eval ----
+  TrainFlags train_flags;
+  train_flags.Add(train);
   CLI::App* eval = app.add_subcommand("eval", "run a checkpoint's policy for some episodes");
-  EvalOptions eval_options;
-  EnvSourceFlags eval_source;
-  eval_source.Add(eval);
-  eval->add_option("--checkpoint", eval_options.checkpoint, "checkpoint file")
-      ->check(CLI::ExistingFile)
-      ->required();
-  eval->add_option("--episodes", eval_options.episodes, "test episodes")
-      ->check(lander::cli::Between(1, 1000000))
-      ->capture_default_str();
-  eval->add_flag("--deterministic", eval_options.deterministic,
-                 "take the most likely action instead of sampling");
-  eval->add_option("--temperature", eval_options.temperature,
-                   "sample at this temperature (1 = the network's own distribution; default: "
-                   "the checkpoint's --eval-temperature, 1 for the article preset)")
-      ->check(lander::cli::Between(kMinTemperature, kMaxTemperature));
-  eval->add_option("--seed", eval_options.seed, "env and sampling seed")
-      ->check(lander::cli::Unsigned())
-      ->capture_default_str();
-  eval->add_flag("--summary-only", eval_options.summary_only,
-                 "print only the summary line, not one line per episode");
-  eval->add_option("--record", eval_options.record,
-                   "write an animated GIF of the first 3 episodes to this file (every second "
-                   "frame, real time)")
-      ->check(lander::cli::OutputFile());
-
-  // ---- compare ----
+  EvalFlags eval_flags;
+  eval_flags.Add(eval);
   CLI::App* compare = app.add_subcommand(
       "compare",
       "exit 0 iff two checkpoints hold the same networks, optimiser state, settings, counters "
@@ -438,25 +499,7 @@ int main(int argc, char** argv) {
 
   // A flag the parser refuses exits 2 like every other bad flag (docs/trainer.md, "Exit codes").
   if (const auto exit_code = lander::cli::ParseCommandLine(app, argc, argv)) return *exit_code;
-
   if (compare->parsed()) return RunCompare(compare_a, compare_b);
-  if (train->parsed()) {
-    options.plot = !no_plot;
-    if (const Status s = fast_flags.Resolve(options.env.continuous, &options.fast); !s.ok()) {
-      spdlog::error("{}", s.message());
-      return 2;
-    }
-    if (options.preset == kPresetArticle && train->count("--envs") > 0 &&
-        options.fast.num_envs != 1) {
-      spdlog::error("the article preset runs one env; drop --envs");
-      return 2;
-    }
-    return RunTrain(options, train_source, metrics_address, push, train);
-  }
-  std::unique_ptr<EnvFactory> envs;
-  if (Status s = eval_source.Make(&envs); !s.ok()) return Fail(s);
-  EvalResult result;
-  const Status status = Evaluate(eval_options, envs.get(), &result);
-  if (!status.ok()) return Fail(status);
-  return 0;
+  if (train->parsed()) return RunTrain(train, &train_flags);
+  return RunEval(eval_flags);
 }
