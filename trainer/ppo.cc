@@ -188,58 +188,13 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
   const int n = config_.num_envs;
   const int steps = RolloutSteps();
   if (rollout_.steps != steps) SizeRollout(steps);  // once, at the solve
-  const bool normalize = agent_.spec().normalize_observations;
   for (int t = 0; t < steps; ++t) {
-    if (normalize) agent_.observation_filter().Update(raw_obs_);
-    agent_.PrepareObservations(raw_obs_, &current_obs_);
-    agent_.Act(current_obs_, Mode::kEval, ActionChoice{}, /*with_value=*/true, &rng_, &act_);
     const int base = t * n;
-    Rollout& ro = rollout_;
-    ro.observations.middleCols(base, n) = current_obs_;
-    if (agent_.continuous()) {
-      ro.continuous.middleCols(base, n) = act_.continuous;
-    } else {
-      std::copy(act_.discrete.begin(), act_.discrete.end(), ro.discrete.begin() + base);
-    }
-    for (int e = 0; e < n; ++e) {
-      ro.log_probs[base + e] = act_.log_prob(0, e);
-      ro.values[base + e] = act_.value(0, e);
-    }
+    ActAndRecord(base);
     LANDER_RETURN_IF_ERROR(agent_.continuous() ? env->StepContinuous(act_.env_actions, &step_)
                                                : env->StepDiscrete(act_.discrete, &step_));
     out->env_steps += n;
-
-    truncated_envs_.clear();
-    for (int e = 0; e < n; ++e) {
-      ro.rewards[base + e] = static_cast<float>(step_.rewards[e]);
-      ro.episode_end[base + e] = step_.terminated[e] || step_.truncated[e];
-      if (step_.truncated[e] && !step_.terminated[e]) {
-        if (step_.has_final.empty() || !step_.has_final[e]) {
-          return Status::Internal("env " + std::to_string(e) +
-                                  " was truncated without a final observation");
-        }
-        truncated_envs_.push_back(e);
-      }
-    }
-    if (config_.normalize_rewards) {
-      reward_scaler_.Scale(std::span<float>(ro.rewards.data() + base, n),
-                           std::span<const uint8_t>(ro.episode_end.data() + base, n));
-    }
-    if (!truncated_envs_.empty()) {
-      const int k = static_cast<int>(truncated_envs_.size());
-      raw_final_obs_.resize(kObservationSize, k);
-      for (int i = 0; i < k; ++i) {
-        raw_final_obs_.col(i) = Eigen::Map<const Eigen::VectorXf>(
-            step_.final_observations.data() + truncated_envs_[i] * kObservationSize,
-            kObservationSize);
-      }
-      agent_.PrepareObservations(raw_final_obs_, &final_obs_);
-      agent_.Value(final_obs_, Mode::kEval, &rng_, &final_values_);
-      for (int i = 0; i < k; ++i) {
-        ro.rewards[base + truncated_envs_[i]] +=
-            static_cast<float>(config_.gamma) * final_values_(0, i);
-      }
-    }
+    LANDER_RETURN_IF_ERROR(RecordRewards(base));
     tracker_.Observe(step_, out->env_steps, &out->episodes);
     raw_obs_ = Eigen::Map<const Matrix<float>>(step_.observations.data(), kObservationSize, n);
   }
@@ -248,6 +203,59 @@ Status FastPpo::Collect(VectorEnv* env, IterationResult* out) {
   Rollout& ro = rollout_;
   ComputeGae(steps, n, config_.gamma, config_.gae_lambda, ro.rewards, ro.values, ro.episode_end,
              std::span<const float>(last_values_.data(), n), ro.advantages, ro.returns);
+  return Status::Ok();
+}
+
+void FastPpo::ActAndRecord(int base) {
+  const int n = config_.num_envs;
+  if (agent_.spec().normalize_observations) agent_.observation_filter().Update(raw_obs_);
+  agent_.PrepareObservations(raw_obs_, &current_obs_);
+  agent_.Act(current_obs_, Mode::kEval, ActionChoice{}, /*with_value=*/true, &rng_, &act_);
+  Rollout& ro = rollout_;
+  ro.observations.middleCols(base, n) = current_obs_;
+  if (agent_.continuous()) {
+    ro.continuous.middleCols(base, n) = act_.continuous;
+  } else {
+    std::copy(act_.discrete.begin(), act_.discrete.end(), ro.discrete.begin() + base);
+  }
+  for (int e = 0; e < n; ++e) {
+    ro.log_probs[base + e] = act_.log_prob(0, e);
+    ro.values[base + e] = act_.value(0, e);
+  }
+}
+
+Status FastPpo::RecordRewards(int base) {
+  const int n = config_.num_envs;
+  Rollout& ro = rollout_;
+  truncated_envs_.clear();
+  for (int e = 0; e < n; ++e) {
+    ro.rewards[base + e] = static_cast<float>(step_.rewards[e]);
+    ro.episode_end[base + e] = step_.terminated[e] || step_.truncated[e];
+    if (step_.truncated[e] && !step_.terminated[e]) {
+      if (step_.has_final.empty() || !step_.has_final[e]) {
+        return Status::Internal("env " + std::to_string(e) +
+                                " was truncated without a final observation");
+      }
+      truncated_envs_.push_back(e);
+    }
+  }
+  if (config_.normalize_rewards) {
+    reward_scaler_.Scale(std::span<float>(ro.rewards.data() + base, n),
+                         std::span<const uint8_t>(ro.episode_end.data() + base, n));
+  }
+  if (truncated_envs_.empty()) return Status::Ok();
+  const int k = static_cast<int>(truncated_envs_.size());
+  raw_final_obs_.resize(kObservationSize, k);
+  for (int i = 0; i < k; ++i) {
+    raw_final_obs_.col(i) = Eigen::Map<const Eigen::VectorXf>(
+        step_.final_observations.data() + truncated_envs_[i] * kObservationSize, kObservationSize);
+  }
+  agent_.PrepareObservations(raw_final_obs_, &final_obs_);
+  agent_.Value(final_obs_, Mode::kEval, &rng_, &final_values_);
+  for (int i = 0; i < k; ++i) {
+    ro.rewards[base + truncated_envs_[i]] +=
+        static_cast<float>(config_.gamma) * final_values_(0, i);
+  }
   return Status::Ok();
 }
 
@@ -276,18 +284,8 @@ UpdateStats FastPpo::Update() {
       (config_.anneal_learning_rate ? std::max(0.0, 1.0 - std::clamp(progress_, 0.0, 1.0)) : 1.0);
   adam_.set_learning_rate(lr);
   stats.learning_rate = lr;
-
   const int m = ro.size() / config_.minibatches;
-  const bool continuous = agent_.continuous();
-  mb_obs_.resize(kObservationSize, m);
-  mb_old_logp_.resize(1, m);
-  mb_adv_.resize(1, m);
-  mb_returns_.resize(1, m);
-  if (continuous) {
-    mb_cont_.resize(agent_.spec().action_size, m);
-  } else {
-    mb_discrete_.resize(m);
-  }
+  SizeMinibatch(m);
   stats.entropy_coef = EntropyCoef();
   g_entropy_.setConstant(1, m, static_cast<float>(-stats.entropy_coef / m));
   std::iota(order_.begin(), order_.end(), 0);
@@ -296,50 +294,11 @@ UpdateStats FastPpo::Update() {
   for (int epoch = 0; epoch < config_.epochs; ++epoch) {
     std::shuffle(order_.begin(), order_.end(), rng_);
     for (int k = 0; k < config_.minibatches; ++k) {
-      const int* idx = order_.data() + k * m;
-      for (int i = 0; i < m; ++i) {
-        const int s = idx[i];
-        mb_obs_.col(i) = ro.observations.col(s);
-        if (continuous) {
-          mb_cont_.col(i) = ro.continuous.col(s);
-        } else {
-          mb_discrete_[i] = ro.discrete[s];
-        }
-        mb_old_logp_(0, i) = ro.log_probs[s];
-        mb_adv_(0, i) = ro.advantages[s];
-        mb_returns_(0, i) = ro.returns[s];
-      }
-      if (config_.normalize_advantages) Normalize(std::span<float>(mb_adv_.data(), m));
+      GatherMinibatch(order_.data() + k * m, m);
       adam_.ZeroGrad();
-
-      // Policy: clipped surrogate and entropy bonus, back through the head into the actor.
-      const Matrix<float>& head =
-          agent_.actor().Forward(mb_obs_, Mode::kTrain, &rng_, &actor_tape_);
       double entropy = 0;
-      if (continuous) {
-        agent_.ContinuousLogProb(head, mb_cont_, &mb_logp_);
-        entropy = nn::GaussianEntropy(agent_.log_std().value);
-      } else {
-        nn::LogSoftmax(head, &mb_log_probs_);
-        nn::CategoricalEvaluate(mb_log_probs_, mb_discrete_, &mb_logp_, &mb_entropy_);
-        entropy = mb_entropy_.mean();
-      }
-      const nn::SurrogateStats surrogate = nn::ClippedSurrogateLoss(
-          mb_logp_, mb_old_logp_, mb_adv_, config_.clip, nn::Reduction::kMean, &g_logp_);
-      if (continuous) {
-        nn::GaussianBackward(head, agent_.log_std().value, mb_cont_, g_logp_, g_entropy_, &d_head_,
-                             &agent_.log_std().grad);
-      } else {
-        nn::CategoricalBackward(mb_log_probs_, mb_discrete_, g_logp_, g_entropy_, &d_head_);
-      }
-      agent_.actor().Backward(&actor_tape_, d_head_, nullptr);
-
-      // Value: 0.5 * MSE against the GAE returns.
-      const Matrix<float>& v = agent_.critic().Forward(mb_obs_, Mode::kTrain, &rng_, &critic_tape_);
-      const double value_loss = nn::HalfMeanSquaredError(v, mb_returns_, &g_value_);
-      g_value_ *= static_cast<float>(config_.value_coef);
-      agent_.critic().Backward(&critic_tape_, g_value_, nullptr);
-
+      const nn::SurrogateStats surrogate = PolicyBackward(&entropy);
+      const double value_loss = ValueBackward();
       stats.grad_norm += nn::ClipGradNorm(params_, config_.max_grad_norm);
       adam_.Step();
 
@@ -353,6 +312,67 @@ UpdateStats FastPpo::Update() {
   }
   stats.AverageOver(count);
   return stats;
+}
+
+void FastPpo::SizeMinibatch(int m) {
+  mb_obs_.resize(kObservationSize, m);
+  mb_old_logp_.resize(1, m);
+  mb_adv_.resize(1, m);
+  mb_returns_.resize(1, m);
+  if (agent_.continuous()) {
+    mb_cont_.resize(agent_.spec().action_size, m);
+  } else {
+    mb_discrete_.resize(m);
+  }
+}
+
+void FastPpo::GatherMinibatch(const int* idx, int m) {
+  const Rollout& ro = rollout_;
+  const bool continuous = agent_.continuous();
+  for (int i = 0; i < m; ++i) {
+    const int s = idx[i];
+    mb_obs_.col(i) = ro.observations.col(s);
+    if (continuous) {
+      mb_cont_.col(i) = ro.continuous.col(s);
+    } else {
+      mb_discrete_[i] = ro.discrete[s];
+    }
+    mb_old_logp_(0, i) = ro.log_probs[s];
+    mb_adv_(0, i) = ro.advantages[s];
+    mb_returns_(0, i) = ro.returns[s];
+  }
+  if (config_.normalize_advantages) Normalize(std::span<float>(mb_adv_.data(), m));
+}
+
+nn::SurrogateStats FastPpo::PolicyBackward(double* entropy) {
+  const bool continuous = agent_.continuous();
+  const Matrix<float>& head = agent_.actor().Forward(mb_obs_, Mode::kTrain, &rng_, &actor_tape_);
+  if (continuous) {
+    agent_.ContinuousLogProb(head, mb_cont_, &mb_logp_);
+    *entropy = nn::GaussianEntropy(agent_.log_std().value);
+  } else {
+    nn::LogSoftmax(head, &mb_log_probs_);
+    nn::CategoricalEvaluate(mb_log_probs_, mb_discrete_, &mb_logp_, &mb_entropy_);
+    *entropy = mb_entropy_.mean();
+  }
+  const nn::SurrogateStats surrogate = nn::ClippedSurrogateLoss(
+      mb_logp_, mb_old_logp_, mb_adv_, config_.clip, nn::Reduction::kMean, &g_logp_);
+  if (continuous) {
+    nn::GaussianBackward(head, agent_.log_std().value, mb_cont_, g_logp_, g_entropy_, &d_head_,
+                         &agent_.log_std().grad);
+  } else {
+    nn::CategoricalBackward(mb_log_probs_, mb_discrete_, g_logp_, g_entropy_, &d_head_);
+  }
+  agent_.actor().Backward(&actor_tape_, d_head_, nullptr);
+  return surrogate;
+}
+
+double FastPpo::ValueBackward() {
+  const Matrix<float>& v = agent_.critic().Forward(mb_obs_, Mode::kTrain, &rng_, &critic_tape_);
+  const double value_loss = nn::HalfMeanSquaredError(v, mb_returns_, &g_value_);
+  g_value_ *= static_cast<float>(config_.value_coef);
+  agent_.critic().Backward(&critic_tape_, g_value_, nullptr);
+  return value_loss;
 }
 
 void FastPpo::Save(Checkpoint* checkpoint) {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "trainer/algorithm.h"
+#include "trainer/nn/losses.h"
 #include "trainer/nn/optim.h"
 #include "trainer/rollout.h"
 
@@ -118,6 +119,19 @@ class FastPpo final : public Algorithm {
  private:
   // Sizes the rollout buffers (and the shuffle order) for `steps` steps per env.
   void SizeRollout(int steps);
+  // One step of Collect: acts on raw_obs_ and records the samples at index base + env.
+  void ActAndRecord(int base);
+  // Records step_'s rewards and episode ends at base + env: scaled, and with the bootstrap
+  // gamma * V(final observation) added where a time limit truncated an episode.
+  Status RecordRewards(int base);
+  // The steps of Update on one minibatch of m samples (rollout indices idx[0..m)): gather
+  // them (advantages normalised), then the policy's gradients (clipped surrogate and
+  // entropy bonus; *entropy its mean entropy) and the value's (0.5 * MSE against the GAE
+  // returns, weighted by value_coef), accumulated for one Adam step.
+  void SizeMinibatch(int m);
+  void GatherMinibatch(const int* idx, int m);
+  nn::SurrogateStats PolicyBackward(double* entropy);
+  double ValueBackward();
 
   const PpoConfig config_;
   nn::Rng rng_;
