@@ -46,6 +46,7 @@ constexpr int kPositionIterations = 2 * 30;
 
 constexpr double kW = kViewportW / kScale;
 constexpr double kH = kViewportH / kScale;
+constexpr double kInitialY = kH;  // §3.5: the lander and its legs start at the top
 
 constexpr std::array<std::array<double, 2>, 6> kLanderPoly = {
     {{-14, +17}, {-17, 0}, {-17, -10}, {+17, -10}, {+17, 0}, {+14, +17}}};
@@ -127,14 +128,7 @@ void LunarLander::BuildWorld() {
   prev_shaping_.reset();
   ground_contact_ = {false, false};
 
-  // §3.3 terrain.
-  std::array<double, kChunks + 1> height{};
-  for (double& h : height) h = rng_->Uniform(0.0, kH / 2);
-  for (int i = kChunks / 2 - 2; i <= kChunks / 2 + 2; ++i) height[i] = kHelipadY;
-  for (int i = 0; i < kChunks; ++i) {
-    const double left = height[(i + kChunks) % (kChunks + 1)];  // Python's height[-1] at i = 0
-    smooth_y_[i] = 0.33 * (left + height[i] + height[i + 1]);
-  }
+  DrawTerrain();
 
   // §3.4 moon. Particles fall on a copy of it in their own world (see particles()).
   CreateMoon(world_.get());
@@ -145,11 +139,39 @@ void LunarLander::BuildWorld() {
     CreateMoon(particle_world_.get());
   }
 
-  // §3.5 lander.
-  const double initial_y = kH;
+  CreateLander();
+
+  // §3.6 initial push: a force, so it acts during the internal reset step only.
+  const double fx = rng_->Uniform(-kInitialRandom, kInitialRandom);
+  const double fy = rng_->Uniform(-kInitialRandom, kInitialRandom);
+  lander_->ApplyForceToCenter(Vec(fx, fy), true);
+
+  // §3.7 (v3): wind offsets come from the env RNG, after the push, only with wind on.
+  if (options_.enable_wind) {
+    wind_idx_ = rng_->Integers(-9999, 9999);
+    torque_idx_ = rng_->Integers(-9999, 9999);
+  }
+
+  // §3.8 legs, i = -1 then +1; creation order fixes Box2D's solver order.
+  for (int k = 0; k < 2; ++k) CreateLeg(k);
+}
+
+// §3.3 terrain heights, smoothed: the env RNG's first draws of an episode.
+void LunarLander::DrawTerrain() {
+  std::array<double, kChunks + 1> height{};
+  for (double& h : height) h = rng_->Uniform(0.0, kH / 2);
+  for (int i = kChunks / 2 - 2; i <= kChunks / 2 + 2; ++i) height[i] = kHelipadY;
+  for (int i = 0; i < kChunks; ++i) {
+    const double left = height[(i + kChunks) % (kChunks + 1)];  // Python's height[-1] at i = 0
+    smooth_y_[i] = 0.33 * (left + height[i] + height[i + 1]);
+  }
+}
+
+// §3.5 lander body, at rest at the top centre.
+void LunarLander::CreateLander() {
   b2BodyDef lander_def;
   lander_def.type = b2_dynamicBody;
-  lander_def.position = Vec(kW / 2, initial_y);
+  lander_def.position = Vec(kW / 2, kInitialY);
   lander_def.angle = 0.0f;
   lander_ = world_->CreateBody(&lander_def);
   std::array<b2Vec2, kLanderPoly.size()> hull;
@@ -166,57 +188,46 @@ void LunarLander::BuildWorld() {
   lander_fixture.filter.maskBits = 0x001;
   lander_fixture.restitution = 0.0f;
   lander_->CreateFixture(&lander_fixture);
+}
 
-  // §3.6 initial push: a force, so it acts during the internal reset step only.
-  const double fx = rng_->Uniform(-kInitialRandom, kInitialRandom);
-  const double fy = rng_->Uniform(-kInitialRandom, kInitialRandom);
-  lander_->ApplyForceToCenter(Vec(fx, fy), true);
+// §3.8 leg k (Gymnasium's i = -1 for k = 0, +1 for k = 1) and its spring-loaded joint.
+void LunarLander::CreateLeg(int k) {
+  const int i = k == 0 ? -1 : +1;
+  b2BodyDef leg_def;
+  leg_def.type = b2_dynamicBody;
+  leg_def.position = Vec(kW / 2 - i * kLegAway / kScale, kInitialY);
+  leg_def.angle = static_cast<float>(i * 0.05);
+  b2Body* leg = world_->CreateBody(&leg_def);
+  b2PolygonShape box;
+  box.SetAsBox(static_cast<float>(kLegW / kScale), static_cast<float>(kLegH / kScale));
+  b2FixtureDef leg_fixture;
+  leg_fixture.shape = &box;
+  leg_fixture.density = 1.0f;
+  leg_fixture.restitution = 0.0f;
+  leg_fixture.filter.categoryBits = 0x0020;
+  leg_fixture.filter.maskBits = 0x001;
+  leg->CreateFixture(&leg_fixture);
+  legs_[k] = leg;
 
-  // §3.7 (v3): wind offsets come from the env RNG, after the push, only with wind on.
-  if (options_.enable_wind) {
-    wind_idx_ = rng_->Integers(-9999, 9999);
-    torque_idx_ = rng_->Integers(-9999, 9999);
+  b2RevoluteJointDef joint;
+  joint.bodyA = lander_;
+  joint.bodyB = leg;
+  joint.localAnchorA = Vec(0, 0);
+  joint.localAnchorB = Vec(i * kLegAway / kScale, kLegDown / kScale);
+  // pybox2d fills this in from the bodies when it is not given; C++ must say it.
+  joint.referenceAngle = leg->GetAngle() - lander_->GetAngle();
+  joint.enableMotor = true;
+  joint.enableLimit = true;
+  joint.maxMotorTorque = static_cast<float>(kLegSpringTorque);
+  joint.motorSpeed = static_cast<float>(+0.3 * i);
+  if (i == -1) {
+    joint.lowerAngle = static_cast<float>(+0.9 - 0.5);
+    joint.upperAngle = static_cast<float>(+0.9);
+  } else {
+    joint.lowerAngle = static_cast<float>(-0.9);
+    joint.upperAngle = static_cast<float>(-0.9 + 0.5);
   }
-
-  // §3.8 legs, i = -1 then +1; creation order fixes Box2D's solver order.
-  for (int k = 0; k < 2; ++k) {
-    const int i = k == 0 ? -1 : +1;
-    b2BodyDef leg_def;
-    leg_def.type = b2_dynamicBody;
-    leg_def.position = Vec(kW / 2 - i * kLegAway / kScale, initial_y);
-    leg_def.angle = static_cast<float>(i * 0.05);
-    b2Body* leg = world_->CreateBody(&leg_def);
-    b2PolygonShape box;
-    box.SetAsBox(static_cast<float>(kLegW / kScale), static_cast<float>(kLegH / kScale));
-    b2FixtureDef leg_fixture;
-    leg_fixture.shape = &box;
-    leg_fixture.density = 1.0f;
-    leg_fixture.restitution = 0.0f;
-    leg_fixture.filter.categoryBits = 0x0020;
-    leg_fixture.filter.maskBits = 0x001;
-    leg->CreateFixture(&leg_fixture);
-    legs_[k] = leg;
-
-    b2RevoluteJointDef joint;
-    joint.bodyA = lander_;
-    joint.bodyB = leg;
-    joint.localAnchorA = Vec(0, 0);
-    joint.localAnchorB = Vec(i * kLegAway / kScale, kLegDown / kScale);
-    // pybox2d fills this in from the bodies when it is not given; C++ must say it.
-    joint.referenceAngle = leg->GetAngle() - lander_->GetAngle();
-    joint.enableMotor = true;
-    joint.enableLimit = true;
-    joint.maxMotorTorque = static_cast<float>(kLegSpringTorque);
-    joint.motorSpeed = static_cast<float>(+0.3 * i);
-    if (i == -1) {
-      joint.lowerAngle = static_cast<float>(+0.9 - 0.5);
-      joint.upperAngle = static_cast<float>(+0.9);
-    } else {
-      joint.lowerAngle = static_cast<float>(-0.9);
-      joint.upperAngle = static_cast<float>(-0.9 + 0.5);
-    }
-    world_->CreateJoint(&joint);
-  }
+  world_->CreateJoint(&joint);
 }
 
 // §3.4: the bottom edge with default fixture values, then the terrain edges.
@@ -328,6 +339,44 @@ Status LunarLander::StepContinuous(double main, double lateral, StepResult* out)
 }
 
 void LunarLander::Advance(const Engines& engines, StepResult* out) {
+  ApplyWind();
+  FireEngines(engines);
+  StepWorlds();
+  const std::array<double, kObservationSize> state = CurrentState();
+
+  // §4.9 reward.
+  const double shaping = -100 * std::sqrt(state[0] * state[0] + state[1] * state[1]) -
+                         100 * std::sqrt(state[2] * state[2] + state[3] * state[3]) -
+                         100 * std::fabs(state[4]) + 10 * state[6] + 10 * state[7];
+  double reward = 0.0;
+  if (prev_shaping_.has_value()) reward = shaping - *prev_shaping_;
+  prev_shaping_ = shaping;
+  reward -= engines.m_power * 0.30;
+  reward -= engines.s_power * 0.03;
+
+  // §4.10 termination; +100 for sleeping wins over the crash rule, as in Gymnasium.
+  bool terminated = false;
+  EpisodeOutcome outcome = EpisodeOutcome::kNone;
+  if (game_over_ || std::fabs(state[0]) >= 1.0) {
+    terminated = true;
+    reward = -100;
+    outcome = game_over_ ? EpisodeOutcome::kCrashed : EpisodeOutcome::kOutOfBounds;
+  }
+  if (!lander_->IsAwake()) {
+    terminated = true;
+    reward = +100;
+    outcome = EpisodeOutcome::kLanded;
+  }
+
+  for (int i = 0; i < kObservationSize; ++i) out->observation[i] = static_cast<float>(state[i]);
+  out->reward = reward;
+  out->terminated = terminated;
+  // TimeLimit: counts the steps after reset (not the internal one) and truncates at the limit.
+  out->truncated = false;
+  last_outcome_ = outcome;
+}
+
+void LunarLander::ApplyWind() {
   // §4.1 wind, gated by the contact flags the previous step left.
   if (options_.enable_wind && !(ground_contact_[0] || ground_contact_[1])) {
     const double wind_mag =
@@ -341,7 +390,9 @@ void LunarLander::Advance(const Engines& engines, StepResult* out) {
     ++torque_idx_;
     lander_->ApplyTorque(static_cast<float>(torque_mag), true);
   }
+}
 
+void LunarLander::FireEngines(const Engines& engines) {
   // §4.3: orientation and both dispersion draws, whatever the action.
   const double angle = lander_->GetAngle();
   const double tip[2] = {std::sin(angle), std::cos(angle)};
@@ -376,7 +427,9 @@ void LunarLander::Advance(const Engines& engines, StepResult* out) {
     lander_->ApplyLinearImpulse(Vec(-ox * kSideEnginePower * s, -oy * kSideEnginePower * s),
                                 impulse_pos, true);
   }
+}
 
+void LunarLander::StepWorlds() {
   // Contacts exist once the fat bounding boxes overlap, so the impact step gets them too.
   const int velocity_iterations =
       world_->GetContactCount() > 0 ? kContactVelocityIterations : kVelocityIterations;
@@ -390,11 +443,13 @@ void LunarLander::Advance(const Engines& engines, StepResult* out) {
   if (particle_world_ != nullptr) {
     particle_world_->Step(static_cast<float>(1.0 / kFps), kVelocityIterations, kPositionIterations);
   }
+}
 
+std::array<double, kObservationSize> LunarLander::CurrentState() const {
   // §4.8 observation, in double from Box2D's floats.
   const b2Vec2 pos = lander_->GetPosition();
   const b2Vec2 vel = lander_->GetLinearVelocity();
-  const std::array<double, kObservationSize> state = {
+  return {
       (pos.x - kW / 2) / (kW / 2),
       (pos.y - (kHelipadY + kLegDown / kScale)) / (kH / 2),
       vel.x * (kW / 2) / kFps,
@@ -404,37 +459,6 @@ void LunarLander::Advance(const Engines& engines, StepResult* out) {
       ground_contact_[0] ? 1.0 : 0.0,
       ground_contact_[1] ? 1.0 : 0.0,
   };
-
-  // §4.9 reward.
-  const double shaping = -100 * std::sqrt(state[0] * state[0] + state[1] * state[1]) -
-                         100 * std::sqrt(state[2] * state[2] + state[3] * state[3]) -
-                         100 * std::fabs(state[4]) + 10 * state[6] + 10 * state[7];
-  double reward = 0.0;
-  if (prev_shaping_.has_value()) reward = shaping - *prev_shaping_;
-  prev_shaping_ = shaping;
-  reward -= engines.m_power * 0.30;
-  reward -= engines.s_power * 0.03;
-
-  // §4.10 termination; +100 for sleeping wins over the crash rule, as in Gymnasium.
-  bool terminated = false;
-  EpisodeOutcome outcome = EpisodeOutcome::kNone;
-  if (game_over_ || std::fabs(state[0]) >= 1.0) {
-    terminated = true;
-    reward = -100;
-    outcome = game_over_ ? EpisodeOutcome::kCrashed : EpisodeOutcome::kOutOfBounds;
-  }
-  if (!lander_->IsAwake()) {
-    terminated = true;
-    reward = +100;
-    outcome = EpisodeOutcome::kLanded;
-  }
-
-  for (int i = 0; i < kObservationSize; ++i) out->observation[i] = static_cast<float>(state[i]);
-  out->reward = reward;
-  out->terminated = terminated;
-  // TimeLimit: counts the steps after reset (not the internal one) and truncates at the limit.
-  out->truncated = false;
-  last_outcome_ = outcome;
 }
 
 void LunarLander::CountStep(StepResult* out) {

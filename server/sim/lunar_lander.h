@@ -103,12 +103,22 @@ class LunarLander {
   // The common part of Reset and ResetFrom, from the RNG as it stands.
   Observation StartEpisode();
   void BuildWorld();
+  // The steps of BuildWorld, in the order their RNG draws and Box2D's creation order need.
+  void DrawTerrain();
+  void CreateLander();
+  void CreateLeg(int k);
   void CreateMoon(b2World* world) const;
   // Gymnasium's _create_particle plus the particle's impulse, in the particle world.
   void EmitParticle(double density, const b2Vec2& position, double ttl, const b2Vec2& impulse);
   void RemoveExpiredParticles();
   // The env's step without the time limit; Reset runs it once as the internal step.
   void Advance(const Engines& engines, StepResult* out);
+  // The steps of Advance: wind and turbulence (with wind on), the engines' impulses (both
+  // dispersion draws whatever the action), the worlds' step, and the observation.
+  void ApplyWind();
+  void FireEngines(const Engines& engines);
+  void StepWorlds();
+  std::array<double, kObservationSize> CurrentState() const;
   void CountStep(StepResult* out);
 
   const EnvOptions options_;
