@@ -54,6 +54,58 @@ bool ReadLine(int fd, Clock::time_point deadline, std::string* line) {
   }
 }
 
+// `binary` and `args`, with a free port for --listen and --metrics unless args set them.
+std::vector<std::string> ServerArgv(const std::string& binary,
+                                    const std::vector<std::string>& args) {
+  std::vector<std::string> argv = {binary};
+  if (!HasFlag(args, "--listen")) argv.insert(argv.end(), {"--listen", "127.0.0.1:0"});
+  if (!HasFlag(args, "--metrics")) argv.insert(argv.end(), {"--metrics", "127.0.0.1:0"});
+  argv.insert(argv.end(), args.begin(), args.end());
+  return argv;
+}
+
+// Forks and execs `argv_strings` with its stdout on a pipe (*stdout_fd, the read end) and, if
+// `stderr_path` is set, its stderr in that file. The child dies with the test process.
+Status Spawn(std::vector<std::string> argv_strings, const std::string& stderr_path, pid_t* pid,
+             int* stdout_fd) {
+  std::vector<char*> argv;
+  for (auto& a : argv_strings) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  int stderr_fd = -1;
+  if (!stderr_path.empty()) {
+    stderr_fd = open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (stderr_fd < 0) {
+      return Status::Internal("cannot open " + stderr_path + ": " + std::strerror(errno));
+    }
+  }
+  int pipe_fds[2];
+  if (pipe2(pipe_fds, O_CLOEXEC) != 0) {
+    if (stderr_fd >= 0) close(stderr_fd);
+    return Status::Internal(std::string("pipe2 failed: ") + std::strerror(errno));
+  }
+  const pid_t parent = getpid();
+  *pid = fork();
+  if (*pid < 0) {
+    close(pipe_fds[0]);
+    close(pipe_fds[1]);
+    if (stderr_fd >= 0) close(stderr_fd);
+    return Status::Internal(std::string("fork failed: ") + std::strerror(errno));
+  }
+  if (*pid == 0) {
+    // Child: only async-signal-safe calls until exec.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);
+    dup2(pipe_fds[1], STDOUT_FILENO);
+    if (stderr_fd >= 0) dup2(stderr_fd, STDERR_FILENO);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  close(pipe_fds[1]);
+  if (stderr_fd >= 0) close(stderr_fd);
+  *stdout_fd = pipe_fds[0];
+  return Status::Ok();
+}
+
 }  // namespace
 
 std::string DefaultServerBinary() {
@@ -72,74 +124,36 @@ Status ServerProcess::Start(std::vector<std::string> args, std::unique_ptr<Serve
 Status ServerProcess::Start(const ServerProcessOptions& options,
                             std::unique_ptr<ServerProcess>* out) {
   const std::string binary = options.binary.empty() ? DefaultServerBinary() : options.binary;
-  std::vector<std::string> argv_strings = {binary};
-  if (!HasFlag(options.args, "--listen")) {
-    argv_strings.insert(argv_strings.end(), {"--listen", "127.0.0.1:0"});
-  }
-  if (!HasFlag(options.args, "--metrics")) {
-    argv_strings.insert(argv_strings.end(), {"--metrics", "127.0.0.1:0"});
-  }
-  argv_strings.insert(argv_strings.end(), options.args.begin(), options.args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_strings) argv.push_back(a.data());
-  argv.push_back(nullptr);
-
-  int stderr_fd = -1;
-  if (!options.stderr_path.empty()) {
-    stderr_fd = open(options.stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (stderr_fd < 0) {
-      return Status::Internal("cannot open " + options.stderr_path + ": " + std::strerror(errno));
-    }
-  }
-  int pipe_fds[2];
-  if (pipe2(pipe_fds, O_CLOEXEC) != 0) {
-    if (stderr_fd >= 0) close(stderr_fd);
-    return Status::Internal(std::string("pipe2 failed: ") + std::strerror(errno));
-  }
-  const pid_t parent = getpid();
-  pid_t pid = fork();
-  if (pid < 0) {
-    close(pipe_fds[0]);
-    close(pipe_fds[1]);
-    if (stderr_fd >= 0) close(stderr_fd);
-    return Status::Internal(std::string("fork failed: ") + std::strerror(errno));
-  }
-  if (pid == 0) {
-    // Child: only async-signal-safe calls until exec.
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(127);
-    dup2(pipe_fds[1], STDOUT_FILENO);
-    if (stderr_fd >= 0) dup2(stderr_fd, STDERR_FILENO);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  close(pipe_fds[1]);
-  if (stderr_fd >= 0) close(stderr_fd);
-
-  std::unique_ptr<ServerProcess> process(new ServerProcess());
+  pid_t pid = -1;
+  int stdout_fd = -1;
+  LANDER_RETURN_IF_ERROR(
+      Spawn(ServerArgv(binary, options.args), options.stderr_path, &pid, &stdout_fd));
+  std::unique_ptr<ServerProcess> process(new ServerProcess());  // the constructor is private
   process->pid_ = pid;
-  process->stdout_fd_ = pipe_fds[0];
+  process->stdout_fd_ = stdout_fd;
+  LANDER_RETURN_IF_ERROR(process->AwaitReadyLine(binary, options.startup_timeout));
+  *out = std::move(process);
+  return Status::Ok();
+}
 
+Status ServerProcess::AwaitReadyLine(const std::string& binary, std::chrono::milliseconds timeout) {
   std::string line;
-  const bool got_line =
-      ReadLine(process->stdout_fd_, Clock::now() + options.startup_timeout, &line);
+  const bool got_line = ReadLine(stdout_fd_, Clock::now() + timeout, &line);
   static const std::regex kReady(R"(^lander-server listening grpc=(\S+) metrics=(\S+)$)");
   std::smatch m;
   if (!got_line || !std::regex_match(line, m, kReady)) {
     std::string why;
-    if (auto code = process->Wait(std::chrono::milliseconds(200)); code.has_value()) {
+    if (auto code = Wait(std::chrono::milliseconds(200)); code.has_value()) {
       why = *code >= 0 ? "exited with code " + std::to_string(*code)
                        : "killed by signal " + std::to_string(-*code);
     } else {
       why = got_line ? "printed an unexpected line: '" + line + "'"
-                     : "printed no ready line within " +
-                           std::to_string(options.startup_timeout.count()) + " ms";
+                     : "printed no ready line within " + std::to_string(timeout.count()) + " ms";
     }
     return Status::Unavailable(binary + " did not start: it " + why);
   }
-  process->grpc_address_ = m[1];
-  process->metrics_address_ = m[2];
-  *out = std::move(process);
+  grpc_address_ = m[1];
+  metrics_address_ = m[2];
   return Status::Ok();
 }
 

@@ -74,6 +74,9 @@ class ServerProcess {
 
  private:
   ServerProcess() = default;
+  // Reads the server's first stdout line within `timeout` and takes the addresses from it;
+  // UNAVAILABLE saying why (exit, signal, another line, silence) if it is not the ready line.
+  Status AwaitReadyLine(const std::string& binary, std::chrono::milliseconds timeout);
 
   pid_t pid_ = -1;
   int stdout_fd_ = -1;
