@@ -113,6 +113,78 @@ void DrawBody(cairo_t* cr, const b2Body& body) {
   }
 }
 
+// The sky above each terrain segment; the ground below stays white.
+void DrawSky(cairo_t* cr, const std::array<double, kChunks>& terrain) {
+  for (int i = 0; i + 1 < kChunks; ++i) {
+    const double x1 = kTerrainStep * i * kScale;
+    const double x2 = kTerrainStep * (i + 1) * kScale;
+    const std::array<Point, 4> sky = {
+        Point{x1, terrain[i] * kScale}, Point{x2, terrain[i + 1] * kScale},
+        Point{x2, kWorldHeight * kScale}, Point{x1, kWorldHeight * kScale}};
+    DrawPolygon(cr, sky, kSky, nullptr);
+  }
+}
+
+// One flag: its white pole standing on the helipad at `helipad_x` (metres), the yellow pennant
+// at the top.
+void DrawFlag(cairo_t* cr, double helipad_x) {
+  const double x = helipad_x * kScale;
+  const double flag_y1 = LunarLander::kHelipadY * kScale;
+  const double flag_y2 = flag_y1 + 50;
+  // pygame.draw.line takes integer end points: a 1-px column, both ends included.
+  const int pole_x = static_cast<int>(x);
+  const int pole_y1 = static_cast<int>(flag_y1);
+  const int pole_y2 = static_cast<int>(flag_y2);
+  cairo_new_path(cr);
+  PixelRect(cr, pole_x, pole_y1, 1, pole_y2 - pole_y1 + 1);
+  SetColor(cr, kFlagPole);
+  cairo_fill(cr);
+  const std::array<Point, 3> flag = {Point{x, flag_y2}, Point{x, flag_y2 - 10},
+                                     Point{x + 25, flag_y2 - 5}};
+  DrawPolygon(cr, flag, kFlag, nullptr);
+}
+
+// The whole scene, back to front, in Gymnasium's order.
+void DrawScene(cairo_t* cr, const LunarLander& env) {
+  SetColor(cr, kGround);
+  cairo_paint(cr);
+  DrawSky(cr, env.terrain_y());
+  for (const LunarLander::Particle& particle : env.particles()) {
+    const b2Vec2 p = particle.body->GetPosition();
+    DrawParticle(cr, static_cast<int>(p.x * kScale), static_cast<int>(p.y * kScale),
+                 ParticleColor(particle.ttl));
+  }
+  DrawBody(cr, *env.lander_body());
+  for (const b2Body* leg : env.leg_bodies()) DrawBody(cr, *leg);
+  // Gymnasium redraws the flags after every body, so they end up on top.
+  for (const double helipad_x :
+       {kTerrainStep * (kChunks / 2 - 1), kTerrainStep * (kChunks / 2 + 1)}) {
+    DrawFlag(cr, helipad_x);
+  }
+}
+
+// Copies the flushed RGB24 `surface` (kWidth x kHeight) into `out` as packed RGB bytes.
+void CopyPixels(cairo_surface_t* surface, RgbFrame* out) {
+  out->Resize(FrameRenderer::kWidth, FrameRenderer::kHeight);
+  const unsigned char* data = cairo_image_surface_get_data(surface);
+  const int stride = cairo_image_surface_get_stride(surface);
+  uint8_t* dst = out->pixels.data();
+  for (int y = 0; y < FrameRenderer::kHeight; ++y) {
+    const auto* row = reinterpret_cast<const uint32_t*>(data + static_cast<size_t>(y) * stride);
+    for (int x = 0; x < FrameRenderer::kWidth; ++x) {
+      const uint32_t p = row[x];  // CAIRO_FORMAT_RGB24: 0x00RRGGBB in native endianness
+      *dst++ = static_cast<uint8_t>(p >> 16);
+      *dst++ = static_cast<uint8_t>(p >> 8);
+      *dst++ = static_cast<uint8_t>(p);
+    }
+  }
+}
+
+// INTERNAL, naming what Cairo reported.
+Status CairoError(cairo_status_t status) {
+  return Status::Internal(std::string("cairo: ") + cairo_status_to_string(status));
+}
+
 }  // namespace
 
 struct FrameRenderer::Canvas {
@@ -145,69 +217,13 @@ Status FrameRenderer::Draw(const LunarLander& env, RgbFrame* out) {
     return Status::FailedPrecondition("render before reset: reset the env to get a frame");
   }
   cairo_t* cr = canvas_->cr;
-  if (cairo_status(cr) != CAIRO_STATUS_SUCCESS) {
-    return Status::Internal(std::string("cairo: ") + cairo_status_to_string(cairo_status(cr)));
-  }
-
-  SetColor(cr, kGround);
-  cairo_paint(cr);
-
-  // The sky above each terrain segment; the ground below stays white.
-  const std::array<double, kChunks>& terrain = env.terrain_y();
-  for (int i = 0; i + 1 < kChunks; ++i) {
-    const double x1 = kTerrainStep * i * kScale;
-    const double x2 = kTerrainStep * (i + 1) * kScale;
-    const std::array<Point, 4> sky = {
-        Point{x1, terrain[i] * kScale}, Point{x2, terrain[i + 1] * kScale},
-        Point{x2, kWorldHeight * kScale}, Point{x1, kWorldHeight * kScale}};
-    DrawPolygon(cr, sky, kSky, nullptr);
-  }
-
-  for (const LunarLander::Particle& particle : env.particles()) {
-    const b2Vec2 p = particle.body->GetPosition();
-    DrawParticle(cr, static_cast<int>(p.x * kScale), static_cast<int>(p.y * kScale),
-                 ParticleColor(particle.ttl));
-  }
-  DrawBody(cr, *env.lander_body());
-  for (const b2Body* leg : env.leg_bodies()) DrawBody(cr, *leg);
-
-  // Gymnasium redraws the flags after every body, so they end up on top.
-  for (const double helipad_x :
-       {kTerrainStep * (kChunks / 2 - 1), kTerrainStep * (kChunks / 2 + 1)}) {
-    const double x = helipad_x * kScale;
-    const double flag_y1 = LunarLander::kHelipadY * kScale;
-    const double flag_y2 = flag_y1 + 50;
-    // pygame.draw.line takes integer end points: a 1-px column, both ends included.
-    const int pole_x = static_cast<int>(x);
-    const int pole_y1 = static_cast<int>(flag_y1);
-    const int pole_y2 = static_cast<int>(flag_y2);
-    cairo_new_path(cr);
-    PixelRect(cr, pole_x, pole_y1, 1, pole_y2 - pole_y1 + 1);
-    SetColor(cr, kFlagPole);
-    cairo_fill(cr);
-    const std::array<Point, 3> flag = {Point{x, flag_y2}, Point{x, flag_y2 - 10},
-                                       Point{x + 25, flag_y2 - 5}};
-    DrawPolygon(cr, flag, kFlag, nullptr);
-  }
-
+  if (cairo_status(cr) != CAIRO_STATUS_SUCCESS) return CairoError(cairo_status(cr));
+  DrawScene(cr, env);
   cairo_surface_flush(canvas_->surface);
   if (cairo_surface_status(canvas_->surface) != CAIRO_STATUS_SUCCESS) {
-    return Status::Internal(std::string("cairo: ") +
-                            cairo_status_to_string(cairo_surface_status(canvas_->surface)));
+    return CairoError(cairo_surface_status(canvas_->surface));
   }
-  out->Resize(kWidth, kHeight);
-  const unsigned char* data = cairo_image_surface_get_data(canvas_->surface);
-  const int stride = cairo_image_surface_get_stride(canvas_->surface);
-  uint8_t* dst = out->pixels.data();
-  for (int y = 0; y < kHeight; ++y) {
-    const auto* row = reinterpret_cast<const uint32_t*>(data + static_cast<size_t>(y) * stride);
-    for (int x = 0; x < kWidth; ++x) {
-      const uint32_t p = row[x];  // CAIRO_FORMAT_RGB24: 0x00RRGGBB in native endianness
-      *dst++ = static_cast<uint8_t>(p >> 16);
-      *dst++ = static_cast<uint8_t>(p >> 8);
-      *dst++ = static_cast<uint8_t>(p);
-    }
-  }
+  CopyPixels(canvas_->surface, out);
   return Status::Ok();
 }
 

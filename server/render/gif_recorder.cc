@@ -29,6 +29,155 @@ struct MapDeleter {
   void operator()(ColorMapObject* map) const { GifFreeMapObject(map); }
 };
 
+// The pixels of `frame` that differ from `previous` (every pixel of the first frame).
+struct ChangedPixels {
+  const RgbFrame& frame;
+  const RgbFrame& previous;
+  bool first;
+
+  // A pixel the caller did not change stays transparent: the viewer keeps what it showed.
+  bool changed(int x, int y) const {
+    return first || std::memcmp(frame.pixel(x, y), previous.pixel(x, y), 3) != 0;
+  }
+};
+
+// Inclusive pixel bounds.
+struct Rect {
+  int left, top, right, bottom;
+  int width() const { return right - left + 1; }
+  int height() const { return bottom - top + 1; }
+};
+
+// The rectangle that changed (a 1 x 1 transparent patch if nothing did, to keep the timing).
+Rect ChangedRect(const ChangedPixels& diff) {
+  const int width = diff.frame.width, height = diff.frame.height;
+  Rect r{width, height, 0, 0};
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      if (!diff.changed(x, y)) continue;
+      r.left = std::min(r.left, x);
+      r.right = std::max(r.right, x);
+      r.top = std::min(r.top, y);
+      r.bottom = std::max(r.bottom, y);
+    }
+  }
+  if (r.left > r.right) r = Rect{0, 0, 0, 0};
+  return r;
+}
+
+// (colour key, pixel count) of each colour the changed pixels in `rect` hold, most frequent
+// first; ties go to the lower key, so the palette does not depend on hash order.
+std::vector<std::pair<uint32_t, int>> ColorsByCount(const ChangedPixels& diff, const Rect& rect) {
+  std::unordered_map<uint32_t, int> counts;
+  for (int y = rect.top; y <= rect.bottom; ++y) {
+    for (int x = rect.left; x <= rect.right; ++x) {
+      if (diff.changed(x, y)) ++counts[Key(diff.frame.pixel(x, y))];
+    }
+  }
+  std::vector<std::pair<uint32_t, int>> by_count(counts.begin(), counts.end());
+  std::sort(by_count.begin(), by_count.end(), [](const auto& a, const auto& b) {
+    return a.second != b.second ? a.second > b.second : a.first < b.first;
+  });
+  return by_count;
+}
+
+struct Palette {
+  std::vector<GifColorType> colors;
+  std::unordered_map<uint32_t, GifPixelType> index;  // colour key -> entry in `colors`
+};
+
+// Gives each of the first `count` colours of `by_count` its own exact entry.
+void AddExactColors(const std::vector<std::pair<uint32_t, int>>& by_count, int count,
+                    Palette* palette) {
+  for (int i = 0; i < count; ++i) {
+    const uint32_t c = by_count[i].first;
+    palette->index[c] = static_cast<GifPixelType>(palette->colors.size());
+    palette->colors.push_back(GifColorType{static_cast<GifByteType>(c >> 16),
+                                           static_cast<GifByteType>(c >> 8),
+                                           static_cast<GifByteType>(c)});
+  }
+}
+
+// Maps the colours of `by_count` past the first `exact_colors` onto the palette slots left
+// (all but the transparent one) with giflib's median-cut quantiser. False if giflib fails.
+bool AddQuantisedColors(const std::vector<std::pair<uint32_t, int>>& by_count, int exact_colors,
+                        Palette* palette) {
+  // One entry per rare pixel, so the quantiser weighs colours by how often they appear.
+  std::vector<GifByteType> red, green, blue;
+  std::vector<uint32_t> keys;
+  for (size_t i = exact_colors; i < by_count.size(); ++i) {
+    const uint32_t c = by_count[i].first;
+    for (int n = 0; n < by_count[i].second; ++n) {
+      red.push_back(static_cast<GifByteType>(c >> 16));
+      green.push_back(static_cast<GifByteType>(c >> 8));
+      blue.push_back(static_cast<GifByteType>(c));
+      keys.push_back(c);
+    }
+  }
+  int size = kMaxColors - exact_colors;
+  std::vector<GifColorType> rare_palette(size);
+  std::vector<GifByteType> assigned(keys.size());
+  if (GifQuantizeBuffer(static_cast<unsigned>(keys.size()), 1, &size, red.data(), green.data(),
+                        blue.data(), assigned.data(), rare_palette.data()) == GIF_ERROR) {
+    return false;
+  }
+  for (size_t i = 0; i < keys.size(); ++i) {
+    palette->index.emplace(keys[i], static_cast<GifPixelType>(exact_colors + assigned[i]));
+  }
+  palette->colors.insert(palette->colors.end(), rare_palette.begin(), rare_palette.begin() + size);
+  return true;
+}
+
+// The palette: every colour if they fit. Otherwise the most frequent colours stay exact (the
+// scene's own colours: sky, ground, lander, flags, particles) and the rare rest, blends from
+// anti-aliasing, share the other slots through giflib's median-cut quantiser. False if the
+// quantiser fails.
+bool BuildPalette(const ChangedPixels& diff, const Rect& rect, Palette* palette) {
+  const std::vector<std::pair<uint32_t, int>> by_count = ColorsByCount(diff, rect);
+  const bool exact = static_cast<int>(by_count.size()) <= kMaxColors;
+  const int exact_colors = exact ? static_cast<int>(by_count.size()) : kExactWhenQuantising;
+  AddExactColors(by_count, exact_colors, palette);
+  return exact || AddQuantisedColors(by_count, exact_colors, palette);
+}
+
+// Pads `colors` with black to the power-of-two size GIF colour maps have, keeping one slot
+// past them free for the transparent index. Null if giflib is out of memory.
+std::unique_ptr<ColorMapObject, MapDeleter> PaddedColorMap(std::vector<GifColorType>* colors) {
+  const int transparent = static_cast<int>(colors->size());
+  int map_size = 2;
+  while (map_size < transparent + 1) map_size *= 2;
+  colors->resize(map_size, GifColorType{0, 0, 0});
+  return std::unique_ptr<ColorMapObject, MapDeleter>(GifMakeMapObject(map_size, colors->data()));
+}
+
+// The frame's graphics control extension: its delay and its transparent index
+// (NO_TRANSPARENT_COLOR for none). GIF_ERROR if giflib fails.
+int PutTiming(GifFileType* gif, int delay_cs, int transparent_color) {
+  GraphicsControlBlock gcb{};
+  gcb.DisposalMode = DISPOSE_DO_NOT;  // later frames draw over this one
+  gcb.UserInputFlag = false;
+  gcb.DelayTime = delay_cs;
+  gcb.TransparentColor = transparent_color;
+  GifByteType extension[4];
+  const size_t extension_len = EGifGCBToExtension(&gcb, extension);
+  return EGifPutExtension(gif, GRAPHICS_EXT_FUNC_CODE, static_cast<int>(extension_len), extension);
+}
+
+// Writes the rectangle's pixels as palette indices, `transparent` where nothing changed.
+// GIF_ERROR if giflib fails.
+int PutPixels(GifFileType* gif, const ChangedPixels& diff, const Rect& rect,
+              const std::unordered_map<uint32_t, GifPixelType>& index, int transparent) {
+  std::vector<GifPixelType> line(rect.width());
+  for (int y = rect.top; y <= rect.bottom; ++y) {
+    for (int x = rect.left; x <= rect.right; ++x) {
+      line[x - rect.left] = diff.changed(x, y) ? index.at(Key(diff.frame.pixel(x, y)))
+                                               : static_cast<GifPixelType>(transparent);
+    }
+    if (EGifPutLine(gif, line.data(), rect.width()) == GIF_ERROR) return GIF_ERROR;
+  }
+  return GIF_OK;
+}
+
 }  // namespace
 
 Status GifRecorder::Open(const std::string& path, int width, int height, int delay_cs,
@@ -89,106 +238,25 @@ Status GifRecorder::AddFrame(const RgbFrame& frame) {
                                    std::to_string(frame.height) + " does not fit the GIF's " +
                                    std::to_string(width_) + " x " + std::to_string(height_));
   }
-  const bool first = frames_ == 0;
-  // A pixel the caller did not change stays transparent: the viewer keeps what it showed.
-  auto changed = [&](int x, int y) {
-    return first || std::memcmp(frame.pixel(x, y), previous_.pixel(x, y), 3) != 0;
-  };
-
-  // The rectangle that changed (a 1 x 1 transparent patch if nothing did, to keep the timing).
-  int left = width_, top = height_, right = 0, bottom = 0;
-  for (int y = 0; y < height_; ++y) {
-    for (int x = 0; x < width_; ++x) {
-      if (!changed(x, y)) continue;
-      left = std::min(left, x);
-      right = std::max(right, x);
-      top = std::min(top, y);
-      bottom = std::max(bottom, y);
-    }
+  const ChangedPixels diff{frame, previous_, /*first=*/frames_ == 0};
+  const Rect rect = ChangedRect(diff);
+  Palette palette;
+  if (!BuildPalette(diff, rect, &palette)) {
+    return Status::Internal("GIF " + path_ + ": colour quantisation failed");
   }
-  if (left > right) left = right = top = bottom = 0;
-  const int rect_w = right - left + 1;
-  const int rect_h = bottom - top + 1;
-
-  // The palette: every colour if they fit. Otherwise the most frequent colours stay exact (the
-  // scene's own colours: sky, ground, lander, flags, particles) and the rare rest, blends from
-  // anti-aliasing, share the other slots through giflib's median-cut quantiser.
-  std::unordered_map<uint32_t, int> counts;
-  for (int y = top; y <= bottom; ++y) {
-    for (int x = left; x <= right; ++x) {
-      if (changed(x, y)) ++counts[Key(frame.pixel(x, y))];
-    }
-  }
-  std::vector<std::pair<uint32_t, int>> by_count(counts.begin(), counts.end());
-  std::sort(by_count.begin(), by_count.end(), [](const auto& a, const auto& b) {
-    return a.second != b.second ? a.second > b.second : a.first < b.first;
-  });
-  const bool exact = static_cast<int>(by_count.size()) <= kMaxColors;
-  const int exact_colors = exact ? static_cast<int>(by_count.size()) : kExactWhenQuantising;
-  std::vector<GifColorType> palette;
-  std::unordered_map<uint32_t, GifPixelType> index;
-  for (int i = 0; i < exact_colors; ++i) {
-    const uint32_t c = by_count[i].first;
-    index[c] = static_cast<GifPixelType>(palette.size());
-    palette.push_back(GifColorType{static_cast<GifByteType>(c >> 16),
-                                   static_cast<GifByteType>(c >> 8), static_cast<GifByteType>(c)});
-  }
-  if (!exact) {
-    // One entry per rare pixel, so the quantiser weighs colours by how often they appear.
-    std::vector<GifByteType> red, green, blue;
-    std::vector<uint32_t> keys;
-    for (size_t i = exact_colors; i < by_count.size(); ++i) {
-      const uint32_t c = by_count[i].first;
-      for (int n = 0; n < by_count[i].second; ++n) {
-        red.push_back(static_cast<GifByteType>(c >> 16));
-        green.push_back(static_cast<GifByteType>(c >> 8));
-        blue.push_back(static_cast<GifByteType>(c));
-        keys.push_back(c);
-      }
-    }
-    int size = kMaxColors - exact_colors;
-    std::vector<GifColorType> rare_palette(size);
-    std::vector<GifByteType> assigned(keys.size());
-    if (GifQuantizeBuffer(static_cast<unsigned>(keys.size()), 1, &size, red.data(), green.data(),
-                          blue.data(), assigned.data(), rare_palette.data()) == GIF_ERROR) {
-      return Status::Internal("GIF " + path_ + ": colour quantisation failed");
-    }
-    for (size_t i = 0; i < keys.size(); ++i) {
-      index.emplace(keys[i], static_cast<GifPixelType>(exact_colors + assigned[i]));
-    }
-    palette.insert(palette.end(), rare_palette.begin(), rare_palette.begin() + size);
-  }
-  const int transparent = static_cast<int>(palette.size());
-  int map_size = 2;
-  while (map_size < transparent + 1) map_size *= 2;
-  palette.resize(map_size, GifColorType{0, 0, 0});
-  std::unique_ptr<ColorMapObject, MapDeleter> map(GifMakeMapObject(map_size, palette.data()));
+  const int transparent = static_cast<int>(palette.colors.size());
+  const std::unique_ptr<ColorMapObject, MapDeleter> map = PaddedColorMap(&palette.colors);
   if (map == nullptr) return Status::Internal("GIF " + path_ + ": out of memory for a palette");
 
-  GraphicsControlBlock gcb{};
-  gcb.DisposalMode = DISPOSE_DO_NOT;  // later frames draw over this one
-  gcb.UserInputFlag = false;
-  gcb.DelayTime = delay_cs_;
-  gcb.TransparentColor = first ? NO_TRANSPARENT_COLOR : transparent;
-  GifByteType extension[4];
-  const size_t extension_len = EGifGCBToExtension(&gcb, extension);
-  if (EGifPutExtension(gif_, GRAPHICS_EXT_FUNC_CODE, static_cast<int>(extension_len), extension) ==
-      GIF_ERROR) {
+  if (PutTiming(gif_, delay_cs_, diff.first ? NO_TRANSPARENT_COLOR : transparent) == GIF_ERROR) {
     return GifError("writing a frame's timing", gif_->Error);
   }
-  if (EGifPutImageDesc(gif_, left, top, rect_w, rect_h, /*Interlace=*/false, map.get()) ==
-      GIF_ERROR) {
+  if (EGifPutImageDesc(gif_, rect.left, rect.top, rect.width(), rect.height(),
+                       /*Interlace=*/false, map.get()) == GIF_ERROR) {
     return GifError("writing a frame header", gif_->Error);
   }
-  std::vector<GifPixelType> line(rect_w);
-  for (int y = top; y <= bottom; ++y) {
-    for (int x = left; x <= right; ++x) {
-      line[x - left] =
-          changed(x, y) ? index.at(Key(frame.pixel(x, y))) : static_cast<GifPixelType>(transparent);
-    }
-    if (EGifPutLine(gif_, line.data(), rect_w) == GIF_ERROR) {
-      return GifError("writing frame pixels", gif_->Error);
-    }
+  if (PutPixels(gif_, diff, rect, palette.index, transparent) == GIF_ERROR) {
+    return GifError("writing frame pixels", gif_->Error);
   }
   previous_.pixels = frame.pixels;
   ++frames_;
