@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 
 #include "server/render/recording.h"
@@ -13,6 +14,88 @@
 #include "trainer/train.h"
 
 namespace lander::trainer {
+
+namespace {
+
+// --temperature, or else the checkpoint's; an out-of-range one is the flag's fault
+// (INVALID_ARGUMENT) or the checkpoint's (DATA_LOSS), whichever it came from.
+Status EvalActionChoice(const EvalOptions& options, const TrainOptions& settings,
+                        ActionChoice* choice) {
+  *choice = {.deterministic = options.deterministic,
+             .temperature = options.temperature > 0 ? options.temperature
+                                                    : CheckpointEvalTemperature(settings)};
+  if (!(choice->temperature >= kMinTemperature && choice->temperature <= kMaxTemperature)) {
+    char range[64];
+    std::snprintf(range, sizeof(range), "%g outside [%g, %g]", choice->temperature, kMinTemperature,
+                  kMaxTemperature);
+    if (options.temperature > 0)
+      return Status::InvalidArgument(std::string("temperature ") + range);
+    return Status::DataLoss("checkpoint " + options.checkpoint + " has an eval temperature " +
+                            range + "; give eval --temperature");
+  }
+  return Status::Ok();
+}
+
+// The first reset, which the recorder (if --record) must see to replay the episodes.
+Status ResetAndRecord(const EvalOptions& options, const TrainOptions& settings, VectorEnv* env,
+                      VectorStep* step, std::unique_ptr<render::ReplayRecorder>* recorder) {
+  ResetArgs reset;
+  reset.seed = options.seed;
+  LANDER_RETURN_IF_ERROR(env->Reset(reset, step));
+  if (options.record.empty()) return Status::Ok();
+  LANDER_RETURN_IF_ERROR(render::ReplayRecorder::Open(
+      options.record, settings.env, env->spec().autoreset, render::RecordingPolicy{}, recorder));
+  return (*recorder)->OnReset(options.seed, step->observations);
+}
+
+// Plays the agent on env 0 episode after episode. The sampling stream and the buffers live
+// for the whole run: one stream makes later episodes carry on the seed's, and reused
+// buffers keep steps after the first from allocating.
+class EvalPlayer {
+ public:
+  EvalPlayer(ActorCritic* agent, const ActionChoice& choice, uint64_t seed, VectorEnv* env,
+             render::ReplayRecorder* recorder)
+      : agent_(agent), choice_(choice), env_(env), recorder_(recorder), rng_(seed) {}
+
+  // Steps from the observation in `step` to the end of its episode; the episode's return.
+  Status PlayEpisode(VectorStep* step, double* episode_return) {
+    double total = 0;
+    while (true) {
+      raw_ = Eigen::Map<const Matrix<float>>(step->observations.data(), kObservationSize, 1);
+      agent_->PrepareObservations(raw_, &obs_);
+      agent_->Act(obs_, nn::Mode::kEval, choice_, /*with_value=*/false, &rng_, &act_);
+      LANDER_RETURN_IF_ERROR(agent_->continuous() ? env_->StepContinuous(act_.env_actions, step)
+                                                  : env_->StepDiscrete(act_.discrete, step));
+      if (recorder_ != nullptr) {
+        LANDER_RETURN_IF_ERROR(agent_->continuous()
+                                   ? recorder_->OnStepContinuous(act_.env_actions, *step)
+                                   : recorder_->OnStepDiscrete(act_.discrete[0], *step));
+      }
+      total += step->rewards[0];
+      // SAME_STEP autoreset: the next episode's first observation is already in `step`.
+      if (step->terminated[0] || step->truncated[0]) break;
+    }
+    *episode_return = total;
+    return Status::Ok();
+  }
+
+ private:
+  ActorCritic* const agent_;
+  const ActionChoice choice_;
+  VectorEnv* const env_;
+  render::ReplayRecorder* const recorder_;
+  nn::Rng rng_;
+  ActionBatch act_;
+  Matrix<float> raw_, obs_;
+};
+
+void PrintEpisodeReturn(int episode, double total, std::ostream& out) {
+  char buf[96];
+  std::snprintf(buf, sizeof(buf), "Test Episode %d, Total Reward: %.2f", episode, total);
+  out << buf << std::endl;
+}
+
+}  // namespace
 
 ReturnStats SummarizeReturns(const std::vector<double>& returns) {
   ReturnStats s;
@@ -80,61 +163,23 @@ Status Evaluate(const EvalOptions& options, EnvFactory* envs, EvalResult* result
   LANDER_RETURN_IF_ERROR(ReadCheckpoint(options.checkpoint, &checkpoint));
   TrainOptions settings;
   LANDER_RETURN_IF_ERROR(SettingsFromCheckpoint(checkpoint, &settings));
-  std::unique_ptr<ActorCritic> loaded;
-  LANDER_RETURN_IF_ERROR(LoadAgent(checkpoint, options.checkpoint, &loaded));
-  ActorCritic& agent = *loaded;
-  const ActionChoice choice{.deterministic = options.deterministic,
-                            .temperature = options.temperature > 0
-                                               ? options.temperature
-                                               : CheckpointEvalTemperature(settings)};
-  if (!(choice.temperature >= kMinTemperature && choice.temperature <= kMaxTemperature)) {
-    char range[64];
-    std::snprintf(range, sizeof(range), "%g outside [%g, %g]", choice.temperature, kMinTemperature,
-                  kMaxTemperature);
-    if (options.temperature > 0)
-      return Status::InvalidArgument(std::string("temperature ") + range);
-    return Status::DataLoss("checkpoint " + options.checkpoint + " has an eval temperature " +
-                            range + "; give eval --temperature");
-  }
+  std::unique_ptr<ActorCritic> agent;
+  LANDER_RETURN_IF_ERROR(LoadAgent(checkpoint, options.checkpoint, &agent));
+  ActionChoice choice;
+  LANDER_RETURN_IF_ERROR(EvalActionChoice(options, settings, &choice));
 
   std::unique_ptr<VectorEnv> env;
   LANDER_RETURN_IF_ERROR(envs->Make(settings.env, 1, &env));
   VectorStep step;
-  ResetArgs reset;
-  reset.seed = options.seed;
-  LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
   std::unique_ptr<render::ReplayRecorder> recorder;
-  if (!options.record.empty()) {
-    LANDER_RETURN_IF_ERROR(render::ReplayRecorder::Open(
-        options.record, settings.env, env->spec().autoreset, render::RecordingPolicy{}, &recorder));
-    LANDER_RETURN_IF_ERROR(recorder->OnReset(options.seed, step.observations));
-  }
+  LANDER_RETURN_IF_ERROR(ResetAndRecord(options, settings, env.get(), &step, &recorder));
 
-  nn::Rng rng(options.seed);
-  ActionBatch act;
-  Matrix<float> raw, obs;
+  EvalPlayer player(agent.get(), choice, options.seed, env.get(), recorder.get());
   for (int episode = 1; episode <= options.episodes; ++episode) {
     double total = 0;
-    while (true) {
-      raw = Eigen::Map<const Matrix<float>>(step.observations.data(), kObservationSize, 1);
-      agent.PrepareObservations(raw, &obs);
-      agent.Act(obs, nn::Mode::kEval, choice, /*with_value=*/false, &rng, &act);
-      LANDER_RETURN_IF_ERROR(agent.continuous() ? env->StepContinuous(act.env_actions, &step)
-                                                : env->StepDiscrete(act.discrete, &step));
-      if (recorder != nullptr) {
-        LANDER_RETURN_IF_ERROR(agent.continuous()
-                                   ? recorder->OnStepContinuous(act.env_actions, step)
-                                   : recorder->OnStepDiscrete(act.discrete[0], step));
-      }
-      total += step.rewards[0];
-      // SAME_STEP autoreset: the next episode's first observation is already in `step`.
-      if (step.terminated[0] || step.truncated[0]) break;
-    }
+    LANDER_RETURN_IF_ERROR(player.PlayEpisode(&step, &total));
     result->returns.push_back(total);
-    if (options.summary_only) continue;
-    char buf[96];
-    std::snprintf(buf, sizeof(buf), "Test Episode %d, Total Reward: %.2f", episode, total);
-    out << buf << std::endl;
+    if (!options.summary_only) PrintEpisodeReturn(episode, total, out);
   }
   if (recorder != nullptr) {
     LANDER_RETURN_IF_ERROR(recorder->Close());

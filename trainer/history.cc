@@ -17,6 +17,76 @@ extern char** environ;
 
 namespace lander::trainer {
 
+namespace {
+
+// The title goes between single quotes in the script, which has no escape for them.
+Status WriteGnuplotScript(const std::string& script_path, const std::string& title,
+                          double solved_threshold) {
+  std::string safe_title = title;
+  std::replace(safe_title.begin(), safe_title.end(), '\'', ' ');
+  std::ofstream gp(script_path);
+  if (!gp) return Status::Internal("cannot write " + script_path);
+  // Paths are relative: gnuplot runs with the output folder as its working directory.
+  gp << "set terminal pngcairo size 1200,900 font 'sans,10'\n"
+        "set output 'training.png'\n"
+        "set datafile separator ','\n"
+        "set multiplot layout 2,1 title '"
+     << safe_title
+     << "'\n"
+        "set title 'Reward'\n"
+        "set xlabel 'episode'\n"
+        "set ylabel 'return'\n"
+        "set grid\n"
+        "set key bottom right\n"
+        "plot 'episodes.csv' skip 1 using 1:3 with lines lc rgb '#9ecae1' title 'episode', \\\n"
+        "     '' skip 1 using 1:5 with lines lw 2 lc rgb '#08519c' title 'mean of last 100', \\\n"
+        "     "
+     << solved_threshold
+     << " with lines dt 2 lc rgb '#31a354' title 'solved'\n"
+        "set title 'Losses'\n"
+        "set xlabel 'update'\n"
+        "set ylabel 'policy loss'\n"
+        "set y2label 'value loss'\n"
+        "set ytics nomirror\n"
+        "set y2tics\n"
+        "set key top right\n"
+        "plot 'updates.csv' skip 1 using 1:4 with lines lc rgb '#e6550d' title 'policy loss' "
+        "axes x1y1, \\\n"
+        "     '' skip 1 using 1:5 with lines lc rgb '#756bb1' title 'value loss' axes x1y2\n"
+        "unset multiplot\n";
+  if (!gp) return Status::Internal("cannot write " + script_path);
+  return Status::Ok();
+}
+
+// `script_path` only names the script in errors: gnuplot reads training.gp from `base`.
+Status RunGnuplot(const std::filesystem::path& base, const std::string& script_path) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  // Keep gnuplot's chatter out of the trainer's stdout.
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  const std::string cwd = base.string();
+  posix_spawn_file_actions_addchdir_np(&actions, cwd.c_str());
+  char arg0[] = "gnuplot";
+  char arg1[] = "training.gp";
+  char* argv[] = {arg0, arg1, nullptr};
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) {
+    return Status::Unavailable(std::string("cannot run gnuplot (install gnuplot-nox): ") +
+                               std::strerror(rc));
+  }
+  int wstatus = 0;
+  while (waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
+  }
+  if (!WIFEXITED(wstatus) || WEXITSTATUS(wstatus) != 0) {
+    return Status::Internal("gnuplot failed on " + script_path);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 void History::AddEpisode(int64_t env_steps, const FinishedEpisode& episode) {
   EpisodeRow row;
   row.episode = static_cast<int64_t>(episodes_.size()) + 1;
@@ -173,65 +243,9 @@ Status History::WriteCsv(const std::string& dir) const {
 
 Status PlotHistory(const std::string& dir, const std::string& title, double solved_threshold) {
   const std::filesystem::path base(dir);
-  std::string safe_title = title;
-  std::replace(safe_title.begin(), safe_title.end(), '\'', ' ');
   const std::string script_path = (base / "training.gp").string();
-  {
-    std::ofstream gp(script_path);
-    if (!gp) return Status::Internal("cannot write " + script_path);
-    // Paths are relative: gnuplot runs with the output folder as its working directory.
-    gp << "set terminal pngcairo size 1200,900 font 'sans,10'\n"
-          "set output 'training.png'\n"
-          "set datafile separator ','\n"
-          "set multiplot layout 2,1 title '"
-       << safe_title
-       << "'\n"
-          "set title 'Reward'\n"
-          "set xlabel 'episode'\n"
-          "set ylabel 'return'\n"
-          "set grid\n"
-          "set key bottom right\n"
-          "plot 'episodes.csv' skip 1 using 1:3 with lines lc rgb '#9ecae1' title 'episode', \\\n"
-          "     '' skip 1 using 1:5 with lines lw 2 lc rgb '#08519c' title 'mean of last 100', \\\n"
-          "     "
-       << solved_threshold
-       << " with lines dt 2 lc rgb '#31a354' title 'solved'\n"
-          "set title 'Losses'\n"
-          "set xlabel 'update'\n"
-          "set ylabel 'policy loss'\n"
-          "set y2label 'value loss'\n"
-          "set ytics nomirror\n"
-          "set y2tics\n"
-          "set key top right\n"
-          "plot 'updates.csv' skip 1 using 1:4 with lines lc rgb '#e6550d' title 'policy loss' "
-          "axes x1y1, \\\n"
-          "     '' skip 1 using 1:5 with lines lc rgb '#756bb1' title 'value loss' axes x1y2\n"
-          "unset multiplot\n";
-    if (!gp) return Status::Internal("cannot write " + script_path);
-  }
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  // Keep gnuplot's chatter out of the trainer's stdout.
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  const std::string cwd = base.string();
-  posix_spawn_file_actions_addchdir_np(&actions, cwd.c_str());
-  char arg0[] = "gnuplot";
-  char arg1[] = "training.gp";
-  char* argv[] = {arg0, arg1, nullptr};
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    return Status::Unavailable(std::string("cannot run gnuplot (install gnuplot-nox): ") +
-                               std::strerror(rc));
-  }
-  int wstatus = 0;
-  while (waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
-  }
-  if (!WIFEXITED(wstatus) || WEXITSTATUS(wstatus) != 0) {
-    return Status::Internal("gnuplot failed on " + script_path);
-  }
-  return Status::Ok();
+  LANDER_RETURN_IF_ERROR(WriteGnuplotScript(script_path, title, solved_threshold));
+  return RunGnuplot(base, script_path);
 }
 
 }  // namespace lander::trainer

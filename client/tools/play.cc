@@ -64,15 +64,17 @@ class Recording {
   int episodes_ = 0;
 };
 
-}  // namespace
-
-Status RunPlay(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions& options,
-               std::ostream& out) {
+Status CheckPlayOptions(const PlayOptions& options) {
   if (options.policy != "heuristic" && options.policy != "random") {
     return Status::InvalidArgument("unknown policy '" + options.policy +
                                    "'; use heuristic or random");
   }
   if (options.episodes < 1) return Status::InvalidArgument("--episodes must be >= 1");
+  return Status::Ok();
+}
+
+Status CreatePlayEnv(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions& options,
+                     std::unique_ptr<RemoteVectorEnv>* env) {
   VectorEnvSpec spec;
   spec.options.continuous = options.continuous;
   spec.options.enable_wind = options.wind;
@@ -80,55 +82,75 @@ Status RunPlay(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions&
   spec.num_envs = 1;
   // Episodes are reset explicitly, each with its own seed.
   spec.autoreset = AutoresetMode::kDisabled;
-  std::unique_ptr<RemoteVectorEnv> env;
   ResumeOptions resume;
   resume.enabled = options.resume;
-  LANDER_RETURN_IF_ERROR(RemoteVectorEnv::Create(channel, spec, resume, &env));
-  Recording recording;
-  if (!options.record.empty()) LANDER_RETURN_IF_ERROR(recording.Open(options.record));
+  return RemoteVectorEnv::Create(channel, spec, resume, env);
+}
 
-  std::mt19937_64 rng(options.seed.has_value() ? *options.seed : std::random_device{}());
-  std::uniform_int_distribution<int32_t> discrete(0, kNumDiscreteActions - 1);
-  std::uniform_real_distribution<float> continuous(-1.0f, 1.0f);
-  std::vector<double> returns;
-  std::vector<int> lengths;
-  VectorStep step;
-  for (int episode = 0; episode < options.episodes; ++episode) {
-    ResetArgs reset;
-    if (options.seed.has_value()) reset.seed = *options.seed + static_cast<uint64_t>(episode);
-    LANDER_RETURN_IF_ERROR(env->Reset(reset, &step));
-    LANDER_RETURN_IF_ERROR(recording.Capture(env.get(), episode, 0, false));
-    double total = 0.0;
-    int length = 0;
-    bool done = false;
-    while (!done) {
-      Observation obs;
-      std::copy_n(step.observations.begin(), kObservationSize, obs.begin());
-      if (options.continuous) {
-        std::array<float, kContinuousActionSize> action;
-        if (options.policy == "heuristic") {
-          const std::array<double, 2> a = HeuristicContinuousAction(obs);
-          action = {static_cast<float>(a[0]), static_cast<float>(a[1])};
-        } else {
-          action = {continuous(rng), continuous(rng)};
-        }
-        LANDER_RETURN_IF_ERROR(env->StepContinuous(action, &step));
+// The actions of --policy for env 0. One generator serves the whole run, so a seeded run draws
+// the same random actions every time.
+class PlayPolicy {
+ public:
+  explicit PlayPolicy(const PlayOptions& options)
+      : continuous_(options.continuous),
+        heuristic_(options.policy == "heuristic"),
+        rng_(options.seed.has_value() ? *options.seed : std::random_device{}()) {}
+
+  // Steps `env` with the action for the observation in `step`, which receives the result.
+  Status Step(RemoteVectorEnv* env, VectorStep* step) {
+    Observation obs;
+    std::copy_n(step->observations.begin(), kObservationSize, obs.begin());
+    if (continuous_) {
+      std::array<float, kContinuousActionSize> action;
+      if (heuristic_) {
+        const std::array<double, 2> a = HeuristicContinuousAction(obs);
+        action = {static_cast<float>(a[0]), static_cast<float>(a[1])};
       } else {
-        const std::array<int32_t, 1> action = {
-            options.policy == "heuristic" ? HeuristicDiscreteAction(obs) : discrete(rng)};
-        LANDER_RETURN_IF_ERROR(env->StepDiscrete(action, &step));
+        action = {random_continuous_(rng_), random_continuous_(rng_)};
       }
-      total += step.rewards[0];
-      ++length;
-      done = step.terminated[0] != 0 || step.truncated[0] != 0;
-      LANDER_RETURN_IF_ERROR(recording.Capture(env.get(), episode, length, done));
+      return env->StepContinuous(action, step);
     }
-    returns.push_back(total);
-    lengths.push_back(length);
-    out << "Test Episode " << episode + 1 << ", Total Reward: " << Format("%.1f", total)
-        << std::endl;
+    const std::array<int32_t, 1> action = {heuristic_ ? HeuristicDiscreteAction(obs)
+                                                      : random_discrete_(rng_)};
+    return env->StepDiscrete(action, step);
   }
 
+ private:
+  const bool continuous_;
+  const bool heuristic_;
+  std::mt19937_64 rng_;
+  std::uniform_int_distribution<int32_t> random_discrete_{0, kNumDiscreteActions - 1};
+  std::uniform_real_distribution<float> random_continuous_{-1.0f, 1.0f};
+};
+
+struct PlayedEpisode {
+  double total = 0.0;
+  int length = 0;
+};
+
+Status PlayEpisode(const PlayOptions& options, int episode, RemoteVectorEnv* env,
+                   PlayPolicy* policy, Recording* recording, VectorStep* step,
+                   PlayedEpisode* played) {
+  ResetArgs reset;
+  if (options.seed.has_value()) reset.seed = *options.seed + static_cast<uint64_t>(episode);
+  LANDER_RETURN_IF_ERROR(env->Reset(reset, step));
+  LANDER_RETURN_IF_ERROR(recording->Capture(env, episode, 0, false));
+  double total = 0.0;
+  int length = 0;
+  bool done = false;
+  while (!done) {
+    LANDER_RETURN_IF_ERROR(policy->Step(env, step));
+    total += step->rewards[0];
+    ++length;
+    done = step->terminated[0] != 0 || step->truncated[0] != 0;
+    LANDER_RETURN_IF_ERROR(recording->Capture(env, episode, length, done));
+  }
+  *played = {.total = total, .length = length};
+  return Status::Ok();
+}
+
+void PrintPlaySummary(const std::vector<double>& returns, const std::vector<int>& lengths,
+                      std::ostream& out) {
   const double n = static_cast<double>(returns.size());
   double mean = 0.0;
   for (double r : returns) mean += r / n;
@@ -144,6 +166,32 @@ Status RunPlay(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions&
       << Format("%.1f", *std::max_element(returns.begin(), returns.end())) << "), " << solved
       << " of " << returns.size() << " at or above " << Format("%.0f", kRewardThreshold)
       << ", mean length " << Format("%.1f", mean_length) << " steps" << std::endl;
+}
+
+}  // namespace
+
+Status RunPlay(const std::shared_ptr<grpc::Channel>& channel, const PlayOptions& options,
+               std::ostream& out) {
+  LANDER_RETURN_IF_ERROR(CheckPlayOptions(options));
+  std::unique_ptr<RemoteVectorEnv> env;
+  LANDER_RETURN_IF_ERROR(CreatePlayEnv(channel, options, &env));
+  Recording recording;
+  if (!options.record.empty()) LANDER_RETURN_IF_ERROR(recording.Open(options.record));
+
+  PlayPolicy policy(options);
+  std::vector<double> returns;
+  std::vector<int> lengths;
+  VectorStep step;
+  for (int episode = 0; episode < options.episodes; ++episode) {
+    PlayedEpisode played;
+    LANDER_RETURN_IF_ERROR(
+        PlayEpisode(options, episode, env.get(), &policy, &recording, &step, &played));
+    returns.push_back(played.total);
+    lengths.push_back(played.length);
+    out << "Test Episode " << episode + 1 << ", Total Reward: " << Format("%.1f", played.total)
+        << std::endl;
+  }
+  PrintPlaySummary(returns, lengths, out);
   LANDER_RETURN_IF_ERROR(recording.Close(out));
   return env->Close();
 }

@@ -6,10 +6,13 @@
 //   bench      steps per second of the bare Box2D world, the env, and the env on W threads
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "server/sim/cli_checks.h"
 #include "server/sim/tools/heuristic_eval.h"
@@ -29,6 +32,95 @@ const char* Kind(bool terminated, bool truncated) {
   return "-";
 }
 
+// What the summary line reports over all replayed episodes.
+struct ReplayTotals {
+  int episodes = 0, terrain_mismatches = 0, wind_mismatches = 0, ends_agree = 0;
+  int first_steps_sum = 0, first_steps_n = 0, never_over = 0;
+  double max_reset = 0, max10 = 0, max50 = 0, max_reward10 = 0, abs_return_diff_sum = 0;
+
+  void Add(const EpisodeReplay& r) {
+    ++episodes;
+    terrain_mismatches += !r.terrain_match;
+    wind_mismatches += !r.wind_match;
+    ends_agree += r.end_agrees;
+    max_reset = std::max(max_reset, r.reset_obs_diff);
+    max10 = std::max(max10, r.max_obs_diff_10);
+    max50 = std::max(max50, r.max_obs_diff_50);
+    max_reward10 = std::max(max_reward10, r.max_reward_diff_10);
+    abs_return_diff_sum += std::fabs(r.our_return - r.ref_return);
+    if (r.first_step_over_2e4 > 0) {
+      first_steps_sum += r.first_step_over_2e4;
+      ++first_steps_n;
+    } else {
+      ++never_over;
+    }
+  }
+  double mean_first() const {
+    return first_steps_n ? static_cast<double>(first_steps_sum) / first_steps_n : 0;
+  }
+  double mean_abs_return_diff() const { return abs_return_diff_sum / std::max(episodes, 1); }
+};
+
+void PrintReplayHeader() {
+  std::printf("%-38s %2s %7s %6s %9s %9s %9s %6s %-12s %-12s %9s\n", "case", "ep", "terrain",
+              "wind", "reset", "max@10", "max@50", ">2e-4", "end ref", "end ours", "dreturn");
+}
+
+nlohmann::json EpisodeJson(const std::string& label, size_t e, const EpisodeReplay& r) {
+  return {{"case", label},
+          {"episode", e},
+          {"terrain_match", r.terrain_match},
+          {"terrain_max_diff", r.terrain_max_diff},
+          {"wind_match", r.wind_match},
+          {"reset_obs_diff", r.reset_obs_diff},
+          {"max_obs_diff_10", r.max_obs_diff_10},
+          {"max_obs_diff_50", r.max_obs_diff_50},
+          {"first_step_over_2e-4", r.first_step_over_2e4},
+          {"ref_end", {r.ref_end_step, Kind(r.ref_terminated, r.ref_truncated)}},
+          {"our_end", {r.our_end_step, Kind(r.our_terminated, r.our_truncated)}},
+          {"end_agrees", r.end_agrees},
+          {"ref_return", r.ref_return},
+          {"our_return", r.our_return}};
+}
+
+void PrintEpisodeRow(const std::string& label, size_t e, const EpisodeReplay& r) {
+  const std::string ref_end =
+      std::to_string(r.ref_end_step) + " " + Kind(r.ref_terminated, r.ref_truncated);
+  const std::string our_end = Step(r.our_end_step) + " " + Kind(r.our_terminated, r.our_truncated);
+  std::printf("%-38s %2zu %7s %6s %9.2e %9.2e %9.2e %6s %-12s %-12s %+9.2f\n", label.c_str(), e,
+              r.terrain_match ? "ok" : "MISMATCH", r.wind_match ? "ok" : "MISMATCH",
+              r.reset_obs_diff, r.max_obs_diff_10, r.max_obs_diff_50,
+              Step(r.first_step_over_2e4).c_str(), ref_end.c_str(), our_end.c_str(),
+              r.our_return - r.ref_return);
+}
+
+void PrintReplayJson(const nlohmann::json& episodes, const ReplayTotals& t) {
+  nlohmann::json summary = {{"episodes", t.episodes},
+                            {"terrain_mismatches", t.terrain_mismatches},
+                            {"wind_mismatches", t.wind_mismatches},
+                            {"max_reset_obs_diff", t.max_reset},
+                            {"max_obs_diff_10", t.max10},
+                            {"max_obs_diff_50", t.max50},
+                            {"max_reward_diff_10", t.max_reward10},
+                            {"mean_first_step_over_2e-4", t.mean_first()},
+                            {"episodes_never_over_2e-4", t.never_over},
+                            {"ends_agree", t.ends_agree},
+                            {"mean_abs_return_diff", t.mean_abs_return_diff()}};
+  std::printf("%s\n",
+              nlohmann::json({{"episodes", episodes}, {"summary", summary}}).dump(1).c_str());
+}
+
+void PrintReplayTotals(const ReplayTotals& t) {
+  std::printf(
+      "\nTOTAL %d episodes: terrain mismatches %d, wind-offset mismatches %d; max obs diff: "
+      "reset %.2e, first 10 steps %.2e, first 50 steps %.2e; max reward diff, first 10 steps "
+      "%.2e; first step > 2e-4: mean %.1f (%d episodes never); end step and kind agree in "
+      "%d/%d; mean |return diff| %.2f\n",
+      t.episodes, t.terrain_mismatches, t.wind_mismatches, t.max_reset, t.max10, t.max50,
+      t.max_reward10, t.mean_first(), t.never_over, t.ends_agree, t.episodes,
+      t.mean_abs_return_diff());
+}
+
 int Replay(const std::string& path, bool as_json) {
   std::vector<CaseReplay> cases;
   Status status = ReplayReferenceFile(path, &cases);
@@ -36,86 +128,26 @@ int Replay(const std::string& path, bool as_json) {
     std::fprintf(stderr, "lander-sim replay: %s\n", status.ToString().c_str());
     return 2;
   }
-  int episodes = 0, terrain_mismatches = 0, wind_mismatches = 0, ends_agree = 0;
-  int first_steps_sum = 0, first_steps_n = 0, never_over = 0;
-  double max_reset = 0, max10 = 0, max50 = 0, max_reward10 = 0, abs_return_diff_sum = 0;
+  ReplayTotals totals;
   nlohmann::json out = nlohmann::json::array();
-  if (!as_json) {
-    std::printf("%-38s %2s %7s %6s %9s %9s %9s %6s %-12s %-12s %9s\n", "case", "ep", "terrain",
-                "wind", "reset", "max@10", "max@50", ">2e-4", "end ref", "end ours", "dreturn");
-  }
+  if (!as_json) PrintReplayHeader();
   for (const CaseReplay& c : cases) {
     for (size_t e = 0; e < c.episodes.size(); ++e) {
       const EpisodeReplay& r = c.episodes[e];
-      ++episodes;
-      terrain_mismatches += !r.terrain_match;
-      wind_mismatches += !r.wind_match;
-      ends_agree += r.end_agrees;
-      max_reset = std::max(max_reset, r.reset_obs_diff);
-      max10 = std::max(max10, r.max_obs_diff_10);
-      max50 = std::max(max50, r.max_obs_diff_50);
-      max_reward10 = std::max(max_reward10, r.max_reward_diff_10);
-      abs_return_diff_sum += std::fabs(r.our_return - r.ref_return);
-      if (r.first_step_over_2e4 > 0) {
-        first_steps_sum += r.first_step_over_2e4;
-        ++first_steps_n;
-      } else {
-        ++never_over;
-      }
+      totals.Add(r);
       if (as_json) {
-        out.push_back({{"case", c.label},
-                       {"episode", e},
-                       {"terrain_match", r.terrain_match},
-                       {"terrain_max_diff", r.terrain_max_diff},
-                       {"wind_match", r.wind_match},
-                       {"reset_obs_diff", r.reset_obs_diff},
-                       {"max_obs_diff_10", r.max_obs_diff_10},
-                       {"max_obs_diff_50", r.max_obs_diff_50},
-                       {"first_step_over_2e-4", r.first_step_over_2e4},
-                       {"ref_end", {r.ref_end_step, Kind(r.ref_terminated, r.ref_truncated)}},
-                       {"our_end", {r.our_end_step, Kind(r.our_terminated, r.our_truncated)}},
-                       {"end_agrees", r.end_agrees},
-                       {"ref_return", r.ref_return},
-                       {"our_return", r.our_return}});
+        out.push_back(EpisodeJson(c.label, e, r));
       } else {
-        const std::string ref_end =
-            std::to_string(r.ref_end_step) + " " + Kind(r.ref_terminated, r.ref_truncated);
-        const std::string our_end =
-            Step(r.our_end_step) + " " + Kind(r.our_terminated, r.our_truncated);
-        std::printf("%-38s %2zu %7s %6s %9.2e %9.2e %9.2e %6s %-12s %-12s %+9.2f\n",
-                    c.label.c_str(), e, r.terrain_match ? "ok" : "MISMATCH",
-                    r.wind_match ? "ok" : "MISMATCH", r.reset_obs_diff, r.max_obs_diff_10,
-                    r.max_obs_diff_50, Step(r.first_step_over_2e4).c_str(), ref_end.c_str(),
-                    our_end.c_str(), r.our_return - r.ref_return);
+        PrintEpisodeRow(c.label, e, r);
       }
     }
   }
-  const double mean_first =
-      first_steps_n ? static_cast<double>(first_steps_sum) / first_steps_n : 0;
   if (as_json) {
-    nlohmann::json summary = {
-        {"episodes", episodes},
-        {"terrain_mismatches", terrain_mismatches},
-        {"wind_mismatches", wind_mismatches},
-        {"max_reset_obs_diff", max_reset},
-        {"max_obs_diff_10", max10},
-        {"max_obs_diff_50", max50},
-        {"max_reward_diff_10", max_reward10},
-        {"mean_first_step_over_2e-4", mean_first},
-        {"episodes_never_over_2e-4", never_over},
-        {"ends_agree", ends_agree},
-        {"mean_abs_return_diff", abs_return_diff_sum / std::max(episodes, 1)}};
-    std::printf("%s\n", nlohmann::json({{"episodes", out}, {"summary", summary}}).dump(1).c_str());
+    PrintReplayJson(out, totals);
   } else {
-    std::printf(
-        "\nTOTAL %d episodes: terrain mismatches %d, wind-offset mismatches %d; max obs diff: "
-        "reset %.2e, first 10 steps %.2e, first 50 steps %.2e; max reward diff, first 10 steps "
-        "%.2e; first step > 2e-4: mean %.1f (%d episodes never); end step and kind agree in "
-        "%d/%d; mean |return diff| %.2f\n",
-        episodes, terrain_mismatches, wind_mismatches, max_reset, max10, max50, max_reward10,
-        mean_first, never_over, ends_agree, episodes, abs_return_diff_sum / std::max(episodes, 1));
+    PrintReplayTotals(totals);
   }
-  return terrain_mismatches + wind_mismatches == 0 ? 0 : 1;
+  return totals.terrain_mismatches + totals.wind_mismatches == 0 ? 0 : 1;
 }
 
 int Heuristic(const std::string& seeds, bool continuous, bool wind, double gravity, int threads,
