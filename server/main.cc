@@ -127,6 +127,10 @@ std::unique_ptr<grpc::Server> StartGrpcServer(
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
+  // gRPC sets SO_REUSEPORT by default on Linux, so a second server on a taken TCP port would
+  // start and share it, the kernel splitting the clients' connections between the two
+  // processes; without it the bind fails and the server says so.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.AddListeningPort(listen, credentials, port);
   builder.RegisterService(service);
   return builder.BuildAndStart();

@@ -457,6 +457,20 @@ TEST_F(SecurityTest, PortsAboveTheRangeAreRefusedAndUnixSocketsPrintADialableAdd
   EXPECT_TRUE(GetSpec(ChannelTo(server->grpc_address(), {})).ok());
 }
 
+// A second server on a port the first holds must not start and share it (gRPC's default
+// SO_REUSEPORT would let it, and the kernel would split clients between the two).
+TEST_F(SecurityTest, ATakenPortIsRefusedNotShared) {
+  auto first = Start({});
+  ASSERT_NE(first, nullptr);
+  Status status;
+  EXPECT_EQ(Start({"--listen", first->grpc_address()}, &status), nullptr);
+  EXPECT_FALSE(status.ok());
+  EXPECT_NE(ServerLog().find("cannot listen for gRPC on " + first->grpc_address()),
+            std::string::npos)
+      << ServerLog();
+  EXPECT_TRUE(GetSpec(ChannelTo(first->grpc_address(), {})).ok());
+}
+
 // The HTTP status curl gets for /metrics with `user_password` ("" = no credentials).
 std::string CurlStatus(const std::string& address, const std::string& user_password) {
   const std::string command = "curl -s -o /dev/null -w '%{http_code}' " +
