@@ -10,11 +10,13 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "client/channel.h"
@@ -426,15 +428,20 @@ TEST(RemoteVectorEnvStandaloneTest, RoundRobinChannelSpreadsSessionsOverReplicas
   config.target = "ipv4:" + a->grpc_address() + "," + b->grpc_address();
   config.round_robin = true;
   auto channel = CreateLanderChannel(config);
-  std::vector<std::unique_ptr<RemoteVectorEnv>> envs(4);
+  // A cold channel sends its first sessions to whichever replica connected first (see
+  // SpreadTargets), so on a loaded machine the first few may all land on one. Round robin
+  // must reach the second within a bounded number of sessions; pick_first never would.
+  std::vector<std::unique_ptr<RemoteVectorEnv>> envs;
   std::set<std::string> peers;
-  for (auto& env : envs) {
-    ASSERT_TRUE(RemoteVectorEnv::Create(channel, VectorEnvSpec{}, &env).ok());
+  for (int i = 0; i < 64 && peers.size() < 2; ++i) {
+    envs.emplace_back();
+    ASSERT_TRUE(RemoteVectorEnv::Create(channel, VectorEnvSpec{}, &envs.back()).ok());
     VectorStep step;
-    ASSERT_TRUE(env->Reset(Seeded(1), &step).ok());
-    peers.insert(env->peer());
+    ASSERT_TRUE(envs.back()->Reset(Seeded(1), &step).ok());
+    peers.insert(envs.back()->peer());
+    if (peers.size() < 2) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  EXPECT_EQ(peers.size(), 2u) << "sessions all went to " << *peers.begin();
+  EXPECT_EQ(peers.size(), 2u) << envs.size() << " sessions all went to " << *peers.begin();
 }
 
 }  // namespace
