@@ -29,8 +29,10 @@ mkdir -p "$run_dir"
 server_pid=$!
 trap 'kill -TERM "$server_pid" 2>/dev/null; wait "$server_pid" 2>/dev/null || true' EXIT
 
+# Its ready line, not a health check: a server somebody else left on the port would answer
+# one, while ours exits (the port is taken) and says so in its log.
 for _ in $(seq 1 100); do
-  if "$BUILD_DIR/client/lander-client" --server "$server_addr" health >/dev/null 2>&1; then break; fi
+  if grep -q '^lander-server listening' "$run_dir/server.out"; then break; fi
   if ! kill -0 "$server_pid" 2>/dev/null; then
     echo "run.sh: lander-server exited; its log:" >&2
     cat "$run_dir/server.log" >&2
