@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "server/sim/cli_checks.h"
+#include "server/sim/quoted.h"
 
 namespace lander::trainer {
 
@@ -127,8 +128,8 @@ Status FastPpoFlags::Resolve(bool continuous, PpoConfig* out) const {
         out->hidden.push_back(std::stoi(w, &used));
         if (used != w.size()) throw std::invalid_argument(w);
       } catch (const std::exception&) {
-        return Status::InvalidArgument("--hidden: '" + hidden_ +
-                                       "' is not a list of widths like 64,64");
+        return Status::InvalidArgument("--hidden: " + Quoted(hidden_) +
+                                       " is not a list of widths like 64,64");
       }
     }
   }

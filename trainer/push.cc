@@ -11,12 +11,13 @@
 #include <utility>
 
 #include "client/channel.h"
+#include "server/sim/quoted.h"
 
 namespace lander::trainer {
 namespace {
 
 Status BadUrl(const std::string& url, const std::string& why) {
-  return Status::InvalidArgument("--pushgateway '" + url + "': " + why +
+  return Status::InvalidArgument("--pushgateway " + Quoted(url) + ": " + why +
                                  "; expected http://HOST[:PORT], e.g. http://127.0.0.1:9091");
 }
 
@@ -138,7 +139,7 @@ Status MetricsPusher::Start(const PushOptions& options,
   LANDER_RETURN_IF_ERROR(ParsePushgatewayUrl(options.url, &address));
   const std::string instance = options.instance.empty() ? DefaultClientId() : options.instance;
   if (instance.find('/') != std::string::npos) {
-    return Status::InvalidArgument("--push-instance '" + instance + "' must not contain '/'");
+    return Status::InvalidArgument("--push-instance " + Quoted(instance) + " must not contain '/'");
   }
   if (!(options.every_seconds >= 0)) {
     return Status::InvalidArgument("--push-every must be >= 0 seconds (0 = only at the end)");

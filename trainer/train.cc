@@ -14,6 +14,7 @@
 #include <optional>
 #include <thread>
 
+#include "server/sim/quoted.h"
 #include "trainer/evaluate.h"
 #include "trainer/state_io.h"
 
@@ -40,7 +41,7 @@ std::unique_ptr<Algorithm> MakeAlgorithm(const TrainOptions& o) {
 // INVALID_ARGUMENT for options no preset can train with.
 Status CheckOptions(const TrainOptions& o) {
   if (o.preset != kPresetFast && o.preset != kPresetArticle) {
-    return Status::InvalidArgument("unknown preset '" + o.preset + "' (fast or article)");
+    return Status::InvalidArgument("unknown preset " + Quoted(o.preset) + " (fast or article)");
   }
   if (o.preset == kPresetFast) LANDER_RETURN_IF_ERROR(ValidatePpoConfig(o.fast));
   if (o.preset == kPresetArticle && o.env.continuous) {

@@ -12,6 +12,7 @@
 #include "client/remote_vector_env.h"
 #include "server/render/recording.h"
 #include "server/sim/heuristic.h"
+#include "server/sim/quoted.h"
 
 namespace lander {
 namespace {
@@ -66,8 +67,8 @@ class Recording {
 
 Status CheckPlayOptions(const PlayOptions& options) {
   if (options.policy != "heuristic" && options.policy != "random") {
-    return Status::InvalidArgument("unknown policy '" + options.policy +
-                                   "'; use heuristic or random");
+    return Status::InvalidArgument("unknown policy " + Quoted(options.policy) +
+                                   "; use heuristic or random");
   }
   if (options.episodes < 1) return Status::InvalidArgument("--episodes must be >= 1");
   return Status::Ok();

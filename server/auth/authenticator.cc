@@ -10,6 +10,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "server/sim/quoted.h"
+
 namespace lander::server {
 namespace {
 
@@ -120,8 +122,8 @@ Status Authenticator::Authorize(const TokenEntry& identity, bool read_only_call,
   if (!identity.read_only || read_only_call) return Status::Ok();
   Fail("scope", peer, method);
   return Status(StatusCode::kPermissionDenied,
-                "the token of client '" + identity.client_id +
-                    "' is read-only: it may call GetSpec and health checks only");
+                "the token of client " + Quoted(identity.client_id) +
+                    " is read-only: it may call GetSpec and health checks only");
 }
 
 Status Authenticator::Reload() {

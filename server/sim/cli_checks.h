@@ -166,7 +166,7 @@ inline CLI::Validator ListOf(CLI::Validator element, size_t max_items) {
         }
         for (std::string& item : items) {
           const std::string why = element(item);
-          if (!why.empty()) return "element '" + item + "': " + why;
+          if (!why.empty()) return "element " + Quoted(item) + ": " + why;
         }
         return "";
       },
