@@ -40,8 +40,8 @@ struct PpoConfig {
   double value_coef = 0.5;
   double entropy_coef = 0.005;
   // Once solved, the entropy coefficient anneals linearly from entropy_coef at the solve to
-  // this at the end of the selection phase (the trainer reports the phase's progress through
-  // set_selection_progress); < 0 keeps entropy_coef throughout.
+  // this at the end of the selection phase, or of its first learning-rate cycle (the trainer
+  // reports the progress through set_selection_progress); < 0 keeps entropy_coef throughout.
   double selection_entropy_coef = -1;
   double max_grad_norm = 0.5;
   double adam_eps = 1e-5;
@@ -63,13 +63,19 @@ struct PpoConfig {
   // 0 at the end of the selection phase, instead of at the end of the budget. The phase then
   // cannot be extended (TrainOptions::select_until_score): training on would change nothing.
   bool anneal_over_selection = false;
+  // With anneal_over_selection: the learning rate falls from its value at the solve to 0 this
+  // many times over the selection phase, back at its value at the solve at the start of each
+  // 1/K of the phase (a warm restart); 1 = once, over the whole phase. The entropy schedule
+  // (selection_entropy_coef) runs over the first cycle and then stays at its end value.
+  int selection_lr_cycles = 1;
 };
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(
     PpoConfig, num_envs, rollout_steps, selection_rollout_steps, epochs, minibatches, learning_rate,
     anneal_learning_rate, gamma, gae_lambda, clip, value_coef, entropy_coef, selection_entropy_coef,
     max_grad_norm, adam_eps, normalize_advantages, normalize_rewards, normalize_observations,
-    hidden, activation, initial_log_std, squash, eval_temperature, anneal_over_selection)
+    hidden, activation, initial_log_std, squash, eval_temperature, anneal_over_selection,
+    selection_lr_cycles)
 
 // The fast preset's eval temperature (PpoConfig::eval_temperature), both variants.
 inline constexpr double kEvalTemperature = 0.5;

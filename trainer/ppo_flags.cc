@@ -80,6 +80,11 @@ void FastPpoFlags::Add(CLI::App* app) {
        &PpoConfig::anneal_over_selection,
        "once solved, anneal the learning rate to 0 over the selection phase (which then is "
        "not extended: --select-until-score has no effect)");
+  Bind(app, "--selection-lr-cycles", &PpoConfig::selection_lr_cycles,
+       "with --anneal-over-selection, how many times the learning rate falls from its value "
+       "at the solve to 0 over the selection phase (back at it at each 1/N of the phase; the "
+       "entropy bonus anneals over the first 1/N)")
+      ->check(cli::Between(1, 16));
   Bind(app, "--selection-ent-coef", &PpoConfig::selection_entropy_coef,
        "once solved, anneal the entropy bonus linearly to this over the selection phase "
        "(-1 = keep --ent-coef)")

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -232,10 +233,17 @@ class TrainingRun {
   bool AnnealsOverSelection() const { return !article_ && o_.fast.anneal_over_selection; }
   // The fraction of the budget spent, for the learning-rate schedule.
   double BudgetFraction() const;
-  // The fraction of the selection phase done (-1 before the solve, or without a phase that
-  // ends at select_steps), for the entropy and rollout schedules; from counters a checkpoint
-  // carries.
+  // The fraction of the selection phase's first learning-rate cycle done (-1 before the
+  // solve, or without a phase that ends at select_steps), for the entropy and rollout
+  // schedules; from counters a checkpoint carries. Its later cycles restart the learning
+  // rate only: the entropy coefficient stays at its end value.
   double SelectionFraction() const;
+  // The selection phase's env steps as they will be trained (solved): select_steps_, or what
+  // the budget leaves after the solve if less, so the schedules over the phase end with it.
+  int64_t SelectionLength() const;
+  // The env steps of one learning-rate cycle (PpoConfig::selection_lr_cycles, with
+  // anneal_over_selection; else the whole phase).
+  double CycleLength() const;
 
   // Selection: from the solve on, validates at once, every validate_every updates and at the
   // very end. A failed validation costs the run its score, not its training.
@@ -571,12 +579,15 @@ double TrainingRun::BudgetFraction() const {
   }
   if (AnnealsOverSelection() && result_->solved && o_.stop_when_solved && select_steps_ > 0 &&
       max_steps_ > 0) {
-    // From where the budget's schedule stood at the solve down to 0 at the selection's end.
+    // From where the budget's schedule stood at the solve down to 0 at the end of each cycle
+    // (PpoConfig::selection_lr_cycles), the last one ending with the phase.
     const double at_solve = std::min(
         1.0, static_cast<double>(result_->solved_at_env_steps) / static_cast<double>(max_steps_));
-    const double done =
-        std::min(1.0, static_cast<double>(env_steps_ - result_->solved_at_env_steps) /
-                          static_cast<double>(select_steps_));
+    const double since = static_cast<double>(env_steps_ - result_->solved_at_env_steps);
+    const double cycle = CycleLength();
+    const double last = static_cast<double>(o_.fast.selection_lr_cycles - 1);
+    const double index = std::min(std::floor(since / cycle), last);
+    const double done = std::min(1.0, (since - index * cycle) / cycle);
     return at_solve + (1 - at_solve) * done;
   }
   if (max_episodes_ > 0) {
@@ -589,7 +600,17 @@ double TrainingRun::BudgetFraction() const {
 double TrainingRun::SelectionFraction() const {
   const int64_t since = StepsSinceSolve();
   if (since < 0 || select_steps_ <= 0) return -1;
-  return std::min(1.0, static_cast<double>(since) / static_cast<double>(select_steps_));
+  return std::min(1.0, static_cast<double>(since) / CycleLength());
+}
+
+double TrainingRun::CycleLength() const {
+  const int cycles = AnnealsOverSelection() ? o_.fast.selection_lr_cycles : 1;
+  return static_cast<double>(SelectionLength()) / cycles;
+}
+
+int64_t TrainingRun::SelectionLength() const {
+  if (max_steps_ <= 0) return select_steps_;
+  return std::clamp<int64_t>(max_steps_ - result_->solved_at_env_steps, 1, select_steps_);
 }
 
 void TrainingRun::MaybeValidate() {

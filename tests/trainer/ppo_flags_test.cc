@@ -39,7 +39,7 @@ TEST(FastPpoFlagsTest, EveryFlagGivenOverridesEitherVariant) {
       "--vf-coef 0.7 "
       "--max-grad-norm 0.9 --adam-eps 1e-7 --no-adv-norm --no-reward-norm --no-obs-norm "
       "--hidden 32,16 --activation tanh --init-log-std -0.3 --squash tanh --eval-temperature 0.8 "
-      "--no-anneal-over-selection";
+      "--no-anneal-over-selection --selection-lr-cycles 3";
   for (const std::string variant : {"", "--continuous "}) {
     PpoConfig c;
     ASSERT_TRUE(Parse(variant + flags, &c).ok());
@@ -67,6 +67,7 @@ TEST(FastPpoFlagsTest, EveryFlagGivenOverridesEitherVariant) {
     EXPECT_EQ(c.squash, "tanh");
     EXPECT_EQ(c.eval_temperature, 0.8);
     EXPECT_FALSE(c.anneal_over_selection);
+    EXPECT_EQ(c.selection_lr_cycles, 3);
   }
 }
 

@@ -124,6 +124,20 @@ TEST(FastPpoTest, ValidateRejectsMinibatchesThatDoNotDivideTheBatch) {
   EXPECT_EQ(ValidatePpoConfig(selection).code(), StatusCode::kInvalidArgument);
 }
 
+// A checkpoint is anyone's file: its learning-rate cycles are checked as the flag's are.
+TEST(FastPpoTest, ValidateRejectsSelectionLrCyclesOutsideTheirRange) {
+  for (const int cycles : {0, -1, 17}) {
+    PpoConfig c;
+    c.selection_lr_cycles = cycles;
+    const Status s = ValidatePpoConfig(c);
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << cycles;
+    EXPECT_NE(s.message().find("cycles must be in 1..16"), std::string::npos) << s.ToString();
+  }
+  PpoConfig c;
+  c.selection_lr_cycles = 16;
+  EXPECT_TRUE(ValidatePpoConfig(c).ok());
+}
+
 // Action 2 pays 1, the others 0: the policy must come to prefer it.
 double ProbabilityOfBestAction(Algorithm* algorithm) {
   const std::vector<float> o = ScriptedEnv::ObservationAt(3, 0);
@@ -416,6 +430,13 @@ TEST(PpoConfigTest, JsonRoundTripKeepsTheContinuousSettings) {
   EXPECT_TRUE(discrete.get<PpoConfig>().anneal_over_selection);
   discrete.erase("anneal_over_selection");
   EXPECT_FALSE(discrete.get<PpoConfig>().anneal_over_selection);
+  // Before the learning rate could restart within the phase, it fell once over it.
+  nlohmann::json cycling = c;
+  cycling["selection_lr_cycles"] = 2;
+  EXPECT_EQ(cycling.get<PpoConfig>().selection_lr_cycles, 2);
+  cycling.erase("selection_lr_cycles");
+  EXPECT_EQ(cycling.get<PpoConfig>().selection_lr_cycles, 1);
+  EXPECT_EQ(FastPpoDefaults(false).selection_lr_cycles, 1);
   EXPECT_EQ(FastPolicySpec(back, true).squash, ActionSquash::kTanh);
 }
 

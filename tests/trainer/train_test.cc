@@ -568,6 +568,73 @@ TEST_F(TrainTest, AnnealOverSelectionEndsTheLearningRateWithTheSelection) {
   EXPECT_NEAR(plain.history.updates().back().stats.learning_rate, lr * (1 - 1280.0 / 10000), 1e-12);
 }
 
+// selection_lr_cycles 2: the rate falls from its value at the solve towards 0 over the first
+// half of the phase, is back at it at the half, and falls again; the entropy coefficient
+// anneals over the first half only. Solved at 500 env steps (update 2 of 256); the phase of
+// 1024 steps ends after update 6.
+TEST_F(TrainTest, SelectionLrCyclesRestartTheRateWithinThePhase) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  TrainOptions o = Tiny();
+  o.max_env_steps = 10000;
+  o.select_steps = 1024;
+  o.fast.anneal_over_selection = true;
+  o.fast.selection_lr_cycles = 2;
+  o.fast.entropy_coef = 0.01;
+  o.fast.selection_entropy_coef = 0.002;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
+  ASSERT_EQ(r.solved_at_env_steps, 500);
+  const auto& u = r.history.updates();
+  ASSERT_EQ(u.size(), 6u);
+  const double lr = o.fast.learning_rate;
+  // Update k starts at (k - 1) * 256 env steps, (k - 1) * 256 - 500 into the phase: updates
+  // 3 and 4 (12 and 37 % of it) in the first cycle, 5 and 6 (62 and 87 %) in the second.
+  for (int k = 3; k <= 6; ++k) {
+    const double done = ((k - 1) * 256.0 - 500) / 1024;
+    const double in_cycle = done < 0.5 ? 2 * done : 2 * done - 1;
+    EXPECT_NEAR(u[k - 1].stats.learning_rate, lr * (1 - (0.05 + 0.95 * in_cycle)), 1e-12) << k;
+    // The entropy coefficient reaches its target with the first cycle and stays there.
+    EXPECT_NEAR(u[k - 1].stats.entropy_coef, 0.01 - 0.008 * std::min(1.0, 2 * done), 1e-12) << k;
+  }
+  EXPECT_GT(u[4].stats.learning_rate, u[3].stats.learning_rate);  // the restart
+  // Without annealing over the phase the setting does nothing: the budget's schedule, and the
+  // entropy over the whole phase.
+  o.fast.anneal_over_selection = false;
+  TrainResult plain;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &plain).ok());
+  const auto& p = plain.history.updates();
+  EXPECT_NEAR(p.back().stats.learning_rate, lr * (1 - 1280.0 / 10000), 1e-12);
+  EXPECT_NEAR(p.back().stats.entropy_coef, 0.01 - 0.008 * (780.0 / 1024), 1e-12);
+}
+
+// A phase the budget cuts short: the learning rate and the entropy coefficient reach their
+// ends with the budget (1536 env steps), not with the longer phase asked for. Solved at 500
+// env steps, so the phase trained is 1036 steps.
+TEST_F(TrainTest, ThePhasesSchedulesEndWithTheBudgetIfItEndsFirst) {
+  testing::ScriptedEnvFactory generous(
+      {.episode_length = 5, .reward = [](double) { return 50.0; }});
+  TrainOptions o = Tiny();
+  o.max_env_steps = 1536;
+  o.select_steps = 100000;
+  o.fast.anneal_over_selection = true;
+  o.fast.entropy_coef = 0.01;
+  o.fast.selection_entropy_coef = 0.002;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
+  ASSERT_EQ(r.solved_at_env_steps, 500);
+  const auto& u = r.history.updates();
+  ASSERT_EQ(u.size(), 6u);
+  const double lr = o.fast.learning_rate;
+  const double at_solve = 500.0 / 1536;
+  for (int k = 3; k <= 6; ++k) {  // update k starts at (k - 1) * 256 env steps
+    const double done = ((k - 1) * 256.0 - 500) / 1036;
+    EXPECT_NEAR(u[k - 1].stats.learning_rate, lr * (1 - (at_solve + (1 - at_solve) * done)), 1e-12)
+        << k;
+    EXPECT_NEAR(u[k - 1].stats.entropy_coef, 0.01 - 0.008 * done, 1e-12) << k;
+  }
+}
+
 // selection_entropy_coef: the budget's coefficient until the solve, then linearly to the
 // target at the end of the selection phase. Solved at 500 env steps (update 2 of 256).
 TEST_F(TrainTest, SelectionEntropyCoefAnnealsOverTheSelectionPhase) {
