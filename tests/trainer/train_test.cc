@@ -84,6 +84,15 @@ class TrainTest : public ::testing::Test {
     }
   }
 
+  // The schedule tests' runs: on envs that pay 50 a step the solve rule is met at 500 env
+  // steps (update 2 of 256; update k starts at (k - 1) * 256), and o's budget or phase ends
+  // the run after update 6.
+  void TrainSolvedAt500(const TrainOptions& o, TrainResult* r) {
+    ASSERT_TRUE(Train(o, &paying_50_, nullptr, nullptr, r).ok());
+    ASSERT_EQ(r->solved_at_env_steps, 500);
+    ASSERT_EQ(r->history.updates().size(), 6u);
+  }
+
   using Breakages = std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>>;
   // For each (breakage of the header, expected message): writes `good` with the header so
   // broken and expects `read(path)` to refuse it with DATA_LOSS and that message.
@@ -103,6 +112,8 @@ class TrainTest : public ::testing::Test {
   fs::path dir_;
   std::unique_ptr<EnvFactory> local_;
   std::ostringstream sink_;
+  testing::ScriptedEnvFactory paying_50_{
+      {.episode_length = 5, .reward = [](double) { return 50.0; }}};
 };
 
 TEST_F(TrainTest, SameSeedSameHistoryOtherSeedDifferent) {
@@ -544,17 +555,13 @@ TEST_F(TrainTest, SampledValidationIsScoredWithTheDeterministicOne) {
 // --anneal-over-selection: before the solve the budget's schedule, after it a schedule that
 // reaches 0 at the end of the selection phase. Solved at 500 env steps (update 2 of 256).
 TEST_F(TrainTest, AnnealOverSelectionEndsTheLearningRateWithTheSelection) {
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   TrainOptions o = Tiny();
   o.max_env_steps = 10000;
   o.select_steps = 1024;  // ends after update 6 (1536 >= 500 + 1024)
   o.fast.anneal_over_selection = true;
   TrainResult r;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
-  ASSERT_EQ(r.solved_at_env_steps, 500);
+  ASSERT_NO_FATAL_FAILURE(TrainSolvedAt500(o, &r));
   const auto& u = r.history.updates();
-  ASSERT_EQ(u.size(), 6u);
   const double lr = o.fast.learning_rate;
   // Each update's rate is set from the env steps before it: update k starts at (k - 1) * 256.
   EXPECT_NEAR(u[1].stats.learning_rate, lr * (1 - 256.0 / 10000), 1e-12);
@@ -564,7 +571,7 @@ TEST_F(TrainTest, AnnealOverSelectionEndsTheLearningRateWithTheSelection) {
   }
   o.fast.anneal_over_selection = false;
   TrainResult plain;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &plain).ok());
+  ASSERT_NO_FATAL_FAILURE(TrainSolvedAt500(o, &plain));
   EXPECT_NEAR(plain.history.updates().back().stats.learning_rate, lr * (1 - 1280.0 / 10000), 1e-12);
 }
 
@@ -573,8 +580,6 @@ TEST_F(TrainTest, AnnealOverSelectionEndsTheLearningRateWithTheSelection) {
 // anneals over the first half only. Solved at 500 env steps (update 2 of 256); the phase of
 // 1024 steps ends after update 6.
 TEST_F(TrainTest, SelectionLrCyclesRestartTheRateWithinThePhase) {
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   TrainOptions o = Tiny();
   o.max_env_steps = 10000;
   o.select_steps = 1024;
@@ -583,10 +588,8 @@ TEST_F(TrainTest, SelectionLrCyclesRestartTheRateWithinThePhase) {
   o.fast.entropy_coef = 0.01;
   o.fast.selection_entropy_coef = 0.002;
   TrainResult r;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
-  ASSERT_EQ(r.solved_at_env_steps, 500);
+  ASSERT_NO_FATAL_FAILURE(TrainSolvedAt500(o, &r));
   const auto& u = r.history.updates();
-  ASSERT_EQ(u.size(), 6u);
   const double lr = o.fast.learning_rate;
   // Update k starts at (k - 1) * 256 env steps, (k - 1) * 256 - 500 into the phase: updates
   // 3 and 4 (12 and 37 % of it) in the first cycle, 5 and 6 (62 and 87 %) in the second.
@@ -602,7 +605,7 @@ TEST_F(TrainTest, SelectionLrCyclesRestartTheRateWithinThePhase) {
   // entropy over the whole phase.
   o.fast.anneal_over_selection = false;
   TrainResult plain;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &plain).ok());
+  ASSERT_NO_FATAL_FAILURE(TrainSolvedAt500(o, &plain));
   const auto& p = plain.history.updates();
   EXPECT_NEAR(p.back().stats.learning_rate, lr * (1 - 1280.0 / 10000), 1e-12);
   EXPECT_NEAR(p.back().stats.entropy_coef, 0.01 - 0.008 * (780.0 / 1024), 1e-12);
@@ -612,8 +615,6 @@ TEST_F(TrainTest, SelectionLrCyclesRestartTheRateWithinThePhase) {
 // ends with the budget (1536 env steps), not with the longer phase asked for. Solved at 500
 // env steps, so the phase trained is 1036 steps.
 TEST_F(TrainTest, ThePhasesSchedulesEndWithTheBudgetIfItEndsFirst) {
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   TrainOptions o = Tiny();
   o.max_env_steps = 1536;
   o.select_steps = 100000;
@@ -621,10 +622,8 @@ TEST_F(TrainTest, ThePhasesSchedulesEndWithTheBudgetIfItEndsFirst) {
   o.fast.entropy_coef = 0.01;
   o.fast.selection_entropy_coef = 0.002;
   TrainResult r;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
-  ASSERT_EQ(r.solved_at_env_steps, 500);
+  ASSERT_NO_FATAL_FAILURE(TrainSolvedAt500(o, &r));
   const auto& u = r.history.updates();
-  ASSERT_EQ(u.size(), 6u);
   const double lr = o.fast.learning_rate;
   const double at_solve = 500.0 / 1536;
   for (int k = 3; k <= 6; ++k) {  // update k starts at (k - 1) * 256 env steps
@@ -638,18 +637,14 @@ TEST_F(TrainTest, ThePhasesSchedulesEndWithTheBudgetIfItEndsFirst) {
 // selection_entropy_coef: the budget's coefficient until the solve, then linearly to the
 // target at the end of the selection phase. Solved at 500 env steps (update 2 of 256).
 TEST_F(TrainTest, SelectionEntropyCoefAnnealsOverTheSelectionPhase) {
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   TrainOptions o = Tiny();
   o.max_env_steps = 10000;
   o.select_steps = 1024;  // ends after update 6 (1536 >= 500 + 1024)
   o.fast.entropy_coef = 0.01;
   o.fast.selection_entropy_coef = 0.002;
   TrainResult r;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
-  ASSERT_EQ(r.solved_at_env_steps, 500);
+  ASSERT_NO_FATAL_FAILURE(TrainSolvedAt500(o, &r));
   const auto& u = r.history.updates();
-  ASSERT_EQ(u.size(), 6u);
   EXPECT_DOUBLE_EQ(u[0].stats.entropy_coef, 0.01);
   EXPECT_DOUBLE_EQ(u[1].stats.entropy_coef, 0.01);
   // Each update's coefficient is set from the env steps before it: update k starts at
@@ -661,7 +656,7 @@ TEST_F(TrainTest, SelectionEntropyCoefAnnealsOverTheSelectionPhase) {
   // Off (< 0): the coefficient stays, and the learning rate is the budget's either way.
   o.fast.selection_entropy_coef = -1;
   TrainResult plain;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &plain).ok());
+  ASSERT_NO_FATAL_FAILURE(TrainSolvedAt500(o, &plain));
   for (const auto& row : plain.history.updates()) EXPECT_DOUBLE_EQ(row.stats.entropy_coef, 0.01);
   EXPECT_EQ(plain.history.updates().back().stats.learning_rate, u.back().stats.learning_rate);
   // A resumed run carries the schedule: its setting travels in the checkpoint's settings.
@@ -670,12 +665,12 @@ TEST_F(TrainTest, SelectionEntropyCoefAnnealsOverTheSelectionPhase) {
   first.output_dir = (dir_ / "entropy").string();
   first.max_env_steps = 768;  // stops after update 3, in the selection phase
   TrainResult part;
-  ASSERT_TRUE(Train(first, &generous, nullptr, nullptr, &part).ok());
+  ASSERT_TRUE(Train(first, &paying_50_, nullptr, nullptr, &part).ok());
   TrainOptions rest = o;  // no selection entropy flag given: it comes from the checkpoint
   rest.resume_from = part.checkpoint_path;
   rest.output_dir = first.output_dir;
   TrainResult resumed;
-  ASSERT_TRUE(Train(rest, &generous, nullptr, nullptr, &resumed).ok());
+  ASSERT_TRUE(Train(rest, &paying_50_, nullptr, nullptr, &resumed).ok());
   const auto& ru = resumed.history.updates();
   ASSERT_EQ(ru.size(), 6u);
   EXPECT_NEAR(ru.back().stats.entropy_coef, u.back().stats.entropy_coef, 1e-12);
