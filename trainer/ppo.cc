@@ -107,8 +107,9 @@ Status ValidatePpoConfig(const PpoConfig& c) {
   if (!(c.selection_entropy_coef <= 10)) {
     return bad("selection entropy coefficient must be at most 10 (< 0: off)");
   }
-  if (c.selection_lr_cycles < 1 || c.selection_lr_cycles > 16) {
-    return bad("selection learning-rate cycles must be in 1..16");
+  if (c.selection_lr_cycles < 1 || c.selection_lr_cycles > kMaxSelectionLrCycles) {
+    return bad("selection learning-rate cycles must be in 1.." +
+               std::to_string(kMaxSelectionLrCycles));
   }
   if (!(c.max_grad_norm > 0)) return bad("max grad norm must be > 0");
   if (!(c.adam_eps > 0)) return bad("Adam eps must be > 0");

@@ -67,7 +67,7 @@ struct PpoConfig {
   // many times over the selection phase, back at its value at the solve at the start of each
   // 1/K of the phase (a warm restart); 1 = once, over the whole phase. The entropy schedule
   // (selection_entropy_coef) runs over the first cycle and then stays at its end value.
-  int selection_lr_cycles = 1;
+  int selection_lr_cycles = 1;  // in 1..kMaxSelectionLrCycles
 };
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(
@@ -76,6 +76,10 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(
     max_grad_norm, adam_eps, normalize_advantages, normalize_rewards, normalize_observations,
     hidden, activation, initial_log_std, squash, eval_temperature, anneal_over_selection,
     selection_lr_cycles)
+
+// The most learning-rate cycles a selection phase may have (PpoConfig::selection_lr_cycles),
+// from the flag or from a checkpoint.
+inline constexpr int kMaxSelectionLrCycles = 16;
 
 // The fast preset's eval temperature (PpoConfig::eval_temperature), both variants.
 inline constexpr double kEvalTemperature = 0.5;

@@ -84,7 +84,7 @@ void FastPpoFlags::Add(CLI::App* app) {
        "with --anneal-over-selection, how many times the learning rate falls from its value "
        "at the solve to 0 over the selection phase (back at it at each 1/N of the phase; the "
        "entropy bonus anneals over the first 1/N)")
-      ->check(cli::Between(1, 16));
+      ->check(cli::Between(1, kMaxSelectionLrCycles));
   Bind(app, "--selection-ent-coef", &PpoConfig::selection_entropy_coef,
        "once solved, anneal the entropy bonus linearly to this over the selection phase "
        "(-1 = keep --ent-coef)")

@@ -241,8 +241,10 @@ class TrainingRun {
   // The selection phase's env steps as they will be trained (solved): select_steps_, or what
   // the budget leaves after the solve if less, so the schedules over the phase end with it.
   int64_t SelectionLength() const;
-  // The env steps of one learning-rate cycle (PpoConfig::selection_lr_cycles, with
-  // anneal_over_selection; else the whole phase).
+  // The learning-rate cycles over the selection phase: PpoConfig::selection_lr_cycles with
+  // anneal_over_selection, else 1 (the phase).
+  int LrCycles() const { return AnnealsOverSelection() ? o_.fast.selection_lr_cycles : 1; }
+  // The env steps of one of them.
   double CycleLength() const;
 
   // Selection: from the solve on, validates at once, every validate_every updates and at the
@@ -585,7 +587,7 @@ double TrainingRun::BudgetFraction() const {
         1.0, static_cast<double>(result_->solved_at_env_steps) / static_cast<double>(max_steps_));
     const double since = static_cast<double>(env_steps_ - result_->solved_at_env_steps);
     const double cycle = CycleLength();
-    const double last = static_cast<double>(o_.fast.selection_lr_cycles - 1);
+    const double last = static_cast<double>(LrCycles() - 1);
     const double index = std::min(std::floor(since / cycle), last);
     const double done = std::min(1.0, (since - index * cycle) / cycle);
     return at_solve + (1 - at_solve) * done;
@@ -604,8 +606,7 @@ double TrainingRun::SelectionFraction() const {
 }
 
 double TrainingRun::CycleLength() const {
-  const int cycles = AnnealsOverSelection() ? o_.fast.selection_lr_cycles : 1;
-  return static_cast<double>(SelectionLength()) / cycles;
+  return static_cast<double>(SelectionLength()) / LrCycles();
 }
 
 int64_t TrainingRun::SelectionLength() const {
