@@ -388,13 +388,11 @@ TEST(SelectionDefaultsTest, FollowThePresetAndVariantAndTheFlagsOverrideThem) {
 
 TEST_F(TrainTest, StopsWhenSolved) {
   // A scripted env that pays 250 per episode: solved as soon as 100 episodes are in.
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   TrainOptions o = Tiny();
   o.max_env_steps = 0;
   o.select_steps = 0;
   TrainResult r;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
+  ASSERT_TRUE(Train(o, &paying_50_, nullptr, nullptr, &r).ok());
   EXPECT_TRUE(r.solved);
   EXPECT_EQ(r.solved_at_episode, 100);
   EXPECT_EQ(r.solved_at_env_steps, 5 * 100);  // 4 envs finish together every 5 steps
@@ -406,8 +404,6 @@ TEST_F(TrainTest, StopsWhenSolved) {
 // The generous env again: solved in the 2nd update (at 500 env steps). Every episode pays 250
 // whatever the policy does, so each validation scores exactly 250 and the first one stays best.
 TEST_F(TrainTest, SelectionTrainsOnAfterTheSolveValidatingAndKeepsTheBest) {
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   std::unique_ptr<TrainerMetrics> metrics;
   ASSERT_TRUE(TrainerMetrics::Serve("127.0.0.1:0", kPresetFast, &metrics).ok());
   TrainOptions o = Tiny("run");
@@ -417,7 +413,7 @@ TEST_F(TrainTest, SelectionTrainsOnAfterTheSolveValidatingAndKeepsTheBest) {
   o.validate_episodes = 3;
   o.validate_sampled_episodes = 0;  // deterministic only (see the next test for sampled)
   TrainResult r;
-  ASSERT_TRUE(Train(o, &generous, metrics.get(), nullptr, &r).ok());
+  ASSERT_TRUE(Train(o, &paying_50_, metrics.get(), nullptr, &r).ok());
   EXPECT_EQ(r.solved_at_env_steps, 500);
   EXPECT_EQ(r.env_steps, 5 * 256);  // validation steps are not training steps
   // At the solve (update 2), two updates later (4), and at the end (5).
@@ -465,8 +461,6 @@ TEST_F(TrainTest, SelectionTrainsOnAfterTheSolveValidatingAndKeepsTheBest) {
 // says so once; a bar of 250 is met by the first validation, so the run ends where it would
 // without a bar.
 TEST_F(TrainTest, SelectionGoesOnUnderTheBarForAtMostAsLongAgain) {
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   TrainOptions o = Tiny("run");
   o.max_env_steps = 0;
   o.select_steps = 700;  // updates 3..5; as long again ends in update 8 (500 + 1400 <= 2048)
@@ -477,7 +471,7 @@ TEST_F(TrainTest, SelectionGoesOnUnderTheBarForAtMostAsLongAgain) {
   std::ostringstream out;
   o.out = &out;
   TrainResult r;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
+  ASSERT_TRUE(Train(o, &paying_50_, nullptr, nullptr, &r).ok());
   EXPECT_EQ(r.solved_at_env_steps, 500);
   EXPECT_EQ(r.env_steps, 8 * 256);
   const auto& v = r.history.validations();
@@ -495,7 +489,7 @@ TEST_F(TrainTest, SelectionGoesOnUnderTheBarForAtMostAsLongAgain) {
     std::ostringstream quiet;
     options.out = &quiet;
     TrainResult ended;
-    ASSERT_TRUE(Train(options, &generous, nullptr, nullptr, &ended).ok()) << sub;
+    ASSERT_TRUE(Train(options, &paying_50_, nullptr, nullptr, &ended).ok()) << sub;
     EXPECT_EQ(ended.env_steps, 5 * 256) << sub;
     EXPECT_EQ(quiet.str().find("Selection phase extended"), std::string::npos) << quiet.str();
   };
@@ -510,13 +504,11 @@ TEST_F(TrainTest, SelectionGoesOnUnderTheBarForAtMostAsLongAgain) {
 }
 
 TEST_F(TrainTest, SelectionBarOutsideItsRangeIsRefused) {
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   for (const double bar : {150.0, 199.9, 400.1, -5.0}) {
     TrainOptions o = Tiny("run");
     o.select_until_score = bar;
     TrainResult r;
-    const Status s = Train(o, &generous, nullptr, nullptr, &r);
+    const Status s = Train(o, &paying_50_, nullptr, nullptr, &r);
     EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << bar;
     EXPECT_NE(s.message().find("--select-until-score"), std::string::npos) << s.ToString();
   }
@@ -680,14 +672,12 @@ TEST_F(TrainTest, SelectionEntropyCoefAnnealsOverTheSelectionPhase) {
 // update 2 (at 500 env steps), so updates 3 and 4 take 4 x 128 steps each; a run resumed in
 // the phase goes on with the longer rollouts (the setting travels in the checkpoint).
 TEST_F(TrainTest, SelectionRolloutsAreAsLongAsAsked) {
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   TrainOptions o = Tiny();
   o.max_env_steps = 0;
   o.select_steps = 700;  // ends with the first update past 500 + 700: update 4, at 1536
   o.fast.selection_rollout_steps = 128;
   TrainResult r;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &r).ok());
+  ASSERT_TRUE(Train(o, &paying_50_, nullptr, nullptr, &r).ok());
   ASSERT_EQ(r.solved_at_env_steps, 500);
   const auto& u = r.history.updates();
   ASSERT_EQ(u.size(), 4u);
@@ -699,14 +689,14 @@ TEST_F(TrainTest, SelectionRolloutsAreAsLongAsAsked) {
   first.output_dir = (dir_ / "rollouts").string();
   first.max_env_steps = 1024;  // stops after update 3, in the phase
   TrainResult part;
-  ASSERT_TRUE(Train(first, &generous, nullptr, nullptr, &part).ok());
+  ASSERT_TRUE(Train(first, &paying_50_, nullptr, nullptr, &part).ok());
   TrainOptions rest = Tiny();  // no selection rollout setting given: it comes from the checkpoint
   rest.max_env_steps = 0;
   rest.select_steps = 700;
   rest.resume_from = part.checkpoint_path;
   rest.output_dir = first.output_dir;
   TrainResult resumed;
-  ASSERT_TRUE(Train(rest, &generous, nullptr, nullptr, &resumed).ok());
+  ASSERT_TRUE(Train(rest, &paying_50_, nullptr, nullptr, &resumed).ok());
   ASSERT_EQ(resumed.history.updates().size(), 4u);
   EXPECT_EQ(resumed.history.updates().back().env_steps, 1536);
 }
@@ -734,10 +724,8 @@ class RefusingFactory final : public EnvFactory {
 };
 
 TEST_F(TrainTest, ValidationErrorsCostTheScoreNotTheTraining) {
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   for (StatusCode code : {StatusCode::kResourceExhausted, StatusCode::kPermissionDenied}) {
-    RefusingFactory refusing(&generous, /*refused_size=*/3, code);
+    RefusingFactory refusing(&paying_50_, /*refused_size=*/3, code);
     TrainOptions o = Validating("run");
     TrainResult r;
     ASSERT_TRUE(Train(o, &refusing, nullptr, nullptr, &r).ok()) << static_cast<int>(code);
@@ -874,8 +862,6 @@ TEST_F(TrainTest, AnExamCutShortKeepsTheBestValidatedPolicy) {
 }
 
 TEST_F(TrainTest, ResumeCarriesTheSolveAndTheValidationsOn) {
-  testing::ScriptedEnvFactory generous(
-      {.episode_length = 5, .reward = [](double) { return 50.0; }});
   TrainOptions o = Tiny("run");
   o.max_env_steps = 0;
   o.select_steps = 300;  // stops after update 4 (1024 >= 800)
@@ -883,14 +869,14 @@ TEST_F(TrainTest, ResumeCarriesTheSolveAndTheValidationsOn) {
   o.validate_episodes = 2;
   o.validate_sampled_episodes = 0;
   TrainResult a;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &a).ok());
+  ASSERT_TRUE(Train(o, &paying_50_, nullptr, nullptr, &a).ok());
   ASSERT_EQ(a.env_steps, 4 * 256);
   ASSERT_EQ(a.history.validations().size(), 3u);  // updates 2, 3, 4
 
   o.resume_from = a.checkpoint_path;
   o.select_steps = 1000;  // on to 500 + 1000: 6 updates
   TrainResult b;
-  ASSERT_TRUE(Train(o, &generous, nullptr, nullptr, &b).ok());
+  ASSERT_TRUE(Train(o, &paying_50_, nullptr, nullptr, &b).ok());
   EXPECT_TRUE(b.solved);
   EXPECT_EQ(b.solved_at_episode, 100);  // not re-detected later in the resumed part
   EXPECT_EQ(b.solved_at_env_steps, 500);
