@@ -144,12 +144,15 @@ void AddBudgetFlags(CLI::App* app, TrainOptions* options) {
 void AddSelectionFlags(CLI::App* app, TrainOptions* options) {
   app->add_option("--select-steps", options->select_steps,
                   "env steps trained after the solve, validating the policy and keeping the "
-                  "best in best.bin (default: fast 294912, article 0; "
-                  "0 = stop at the solve)")
+                  "best in best.bin (default: fast " +
+                      std::to_string(kFastSelectSteps) + ", --continuous " +
+                      std::to_string(kFastSelectStepsContinuous) +
+                      ", article 0; 0 = stop at the solve)")
       ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
   app->add_option("--select-until-score", options->select_until_score,
                   "once --select-steps are done, go on training and validating until the best "
-                  "validation scores at least this, for at most as long again; 0 = off")
+                  "validation scores at least this, for at most as long again (no effect with "
+                  "--anneal-over-selection, the default); 0 = off")
       ->check(lander::cli::Between(0.0, 0.0) | lander::cli::Between(200.0, 400.0))
       ->capture_default_str();
   app->add_option("--validate-every", options->validate_every,

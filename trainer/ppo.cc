@@ -43,10 +43,16 @@ PpoConfig FastPpoDefaults(bool continuous) {
   // Discrete: with the learning rate annealed to 0 over the selection phase, the kept policy
   // fails a quarter fewer sampled landings at that temperature and its weakest seed fails
   // 1.2 % instead of 3.8 % (tuning seeds 1-20, 500 episodes each), for a point or two of
-  // mean return. The continuous lander failed twice as many: off. docs/trainer.md, "The
-  // learning rate over the selection phase". Not the initialiser, for the same reason.
-  c.anneal_over_selection = !continuous;
+  // mean return; docs/trainer.md, "The learning rate over the selection phase". Continuous:
+  // annealed once it failed twice as many, but annealed twice, the rate back at its value at
+  // the solve halfway through a phase twice as long (kFastSelectStepsContinuous), every mean
+  // rises and fewer landings fail in both modes; docs/trainer.md, "A second cycle for the
+  // continuous lander". (The discrete lander gains as much from a second cycle, but its
+  // training steps alone would take it past its wall-clock target.) Not the initialiser,
+  // for the same reason as above.
+  c.anneal_over_selection = true;
   if (!continuous) return c;
+  c.selection_lr_cycles = 2;
   // A unit-std Gaussian over actions the server clips to [-1, 1] is mostly noise: training
   // returns then lag far behind the mean action's and never reach the solve rule. The
   // entropy bonus stays (without it a run can collapse its noise while hovering).

@@ -157,7 +157,7 @@ Status SettingsFromCheckpoint(const Checkpoint& checkpoint, TrainOptions* option
 int64_t SelectSteps(const TrainOptions& options) {
   if (options.select_steps >= 0) return options.select_steps;
   if (options.preset == kPresetArticle) return 0;
-  return kFastSelectSteps;
+  return options.env.continuous ? kFastSelectStepsContinuous : kFastSelectSteps;
 }
 
 int ValidateEvery(const TrainOptions& options) {

@@ -60,11 +60,14 @@ inline constexpr char kBestCheckpointFileName[] = "best.bin";
 // of 16. Measured, see docs/trainer.md, "Towards an agent that lands every time".
 inline constexpr int kValidateEvery = 10;
 inline constexpr int kValidateEveryContinuous = 3;
-// The fast preset's selection phase, both variants (144 updates of 16 x 128 steps, the
-// continuous lander's 72 of 16 x 256): policies
+// The fast preset's selection phase, discrete (144 updates of 16 x 128 steps): policies
 // keep improving well past 96 updates after the solve, and the weakest seeds need the most;
 // measured, see docs/trainer.md, "Towards an agent that lands every time".
 inline constexpr int64_t kFastSelectSteps = 294912;
+// The continuous lander's: two cycles of the learning rate (PpoConfig::selection_lr_cycles)
+// of that length each, 144 updates of 16 x 256 steps in all; docs/trainer.md, "A second cycle
+// for the continuous lander".
+inline constexpr int64_t kFastSelectStepsContinuous = 2 * kFastSelectSteps;
 
 // The validation score the selection phase goes on for past select_steps (see
 // TrainOptions::select_until_score): under it the kept policy is a weak lander by the
@@ -163,7 +166,8 @@ struct TrainResult {
 };
 
 // The selection phase's length for `options`: select_steps if >= 0, else the preset's default
-// (fast: kFastSelectSteps, either variant; article: 0, it stops where the article does).
+// (fast: kFastSelectSteps, with env.continuous kFastSelectStepsContinuous; article: 0, it
+// stops where the article does).
 int64_t SelectSteps(const TrainOptions& options);
 // Updates between validations for `options`: validate_every if >= 1, else the variant's
 // default (kValidateEvery, with env.continuous kValidateEveryContinuous).

@@ -424,8 +424,7 @@ TEST(PpoConfigTest, JsonRoundTripKeepsTheContinuousSettings) {
   j.erase("eval_temperature");
   EXPECT_EQ(j.get<PpoConfig>().eval_temperature, 1);
   // Before the learning rate annealed over the selection phase, it annealed over the budget;
-  // the discrete lander's default anneals over the phase, the continuous one's does not.
-  EXPECT_FALSE(back.anneal_over_selection);
+  // both landers' defaults now anneal over the phase.
   nlohmann::json discrete = FastPpoDefaults(/*continuous=*/false);
   EXPECT_TRUE(discrete.get<PpoConfig>().anneal_over_selection);
   discrete.erase("anneal_over_selection");
@@ -436,7 +435,12 @@ TEST(PpoConfigTest, JsonRoundTripKeepsTheContinuousSettings) {
   EXPECT_EQ(cycling.get<PpoConfig>().selection_lr_cycles, 2);
   cycling.erase("selection_lr_cycles");
   EXPECT_EQ(cycling.get<PpoConfig>().selection_lr_cycles, 1);
-  EXPECT_EQ(FastPpoDefaults(false).selection_lr_cycles, 1);
+  nlohmann::json continuous_defaults = FastPpoDefaults(/*continuous=*/true);
+  EXPECT_EQ(continuous_defaults.get<PpoConfig>().selection_lr_cycles, 2);
+  continuous_defaults.erase("selection_lr_cycles");
+  EXPECT_EQ(continuous_defaults.get<PpoConfig>().selection_lr_cycles, 1);
+  continuous_defaults.erase("anneal_over_selection");
+  EXPECT_FALSE(continuous_defaults.get<PpoConfig>().anneal_over_selection);
   EXPECT_EQ(FastPolicySpec(back, true).squash, ActionSquash::kTanh);
 }
 

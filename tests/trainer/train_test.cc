@@ -342,11 +342,17 @@ TEST_F(TrainTest, StopRequestSavesACheckpointAndReturnsInterrupted) {
 }
 
 // --select-steps and --validate-every unset (-1) take the defaults of the preset and variant
-// (the same phase for both variants, validated less often for the discrete lander); a value
-// given, a 0 phase included, overrides them for either variant; 0 validate-every is refused.
+// (the continuous lander's phase twice the discrete one's, for its two learning-rate cycles of
+// the same length; validated less often for the discrete lander); a value given, a 0 phase
+// included, overrides them for either variant; 0 validate-every is refused.
 TEST(SelectionDefaultsTest, FollowThePresetAndVariantAndTheFlagsOverrideThem) {
   TrainOptions o;
   EXPECT_EQ(kFastSelectSteps, 294912);
+  EXPECT_EQ(kFastSelectStepsContinuous, 589824);
+  EXPECT_EQ(FastPpoDefaults(false).selection_lr_cycles, 1);
+  EXPECT_EQ(FastPpoDefaults(true).selection_lr_cycles, 2);
+  EXPECT_TRUE(FastPpoDefaults(false).anneal_over_selection);
+  EXPECT_TRUE(FastPpoDefaults(true).anneal_over_selection);
   EXPECT_EQ(kValidateEvery, 10);
   EXPECT_EQ(kValidateEveryContinuous, 3);
   // With the phase's rollouts that is every 20,480 env steps discrete and 12,288 continuous.
@@ -356,7 +362,7 @@ TEST(SelectionDefaultsTest, FollowThePresetAndVariantAndTheFlagsOverrideThem) {
     o.env.continuous = continuous;
     o.select_steps = -1;
     o.validate_every = -1;
-    EXPECT_EQ(SelectSteps(o), kFastSelectSteps);
+    EXPECT_EQ(SelectSteps(o), continuous ? kFastSelectStepsContinuous : kFastSelectSteps);
     EXPECT_EQ(ValidateEvery(o), continuous ? kValidateEveryContinuous : kValidateEvery);
     for (const int64_t given : {int64_t{0}, int64_t{1000}, int64_t{98304}, kFastSelectSteps}) {
       o.select_steps = given;
