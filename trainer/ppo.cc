@@ -51,8 +51,8 @@ PpoConfig FastPpoDefaults(bool continuous) {
   // training steps alone would take it past its wall-clock target.) Not the initialiser,
   // for the same reason as above.
   c.anneal_over_selection = true;
+  c.selection_lr_cycles = continuous ? kSelectionLrCyclesContinuous : kSelectionLrCycles;
   if (!continuous) return c;
-  c.selection_lr_cycles = 2;
   // A unit-std Gaussian over actions the server clips to [-1, 1] is mostly noise: training
   // returns then lag far behind the mean action's and never reach the solve rule. The
   // entropy bonus stays (without it a run can collapse its noise while hovering).

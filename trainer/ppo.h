@@ -88,6 +88,11 @@ inline constexpr double kEvalTemperature = 0.5;
 inline constexpr int kSelectionRolloutSteps = 128;
 inline constexpr int kSelectionRolloutStepsContinuous = 256;
 
+// The fast preset's learning-rate cycles over the selection phase (selection_lr_cycles), per
+// variant; each cycle of the continuous lander's phase is as long as the discrete phase.
+inline constexpr int kSelectionLrCycles = 1;
+inline constexpr int kSelectionLrCyclesContinuous = 2;
+
 // The fast preset's defaults: PpoConfig's initialisers but selection_entropy_coef 0 and
 // selection_rollout_steps per variant, and for
 // the continuous lander more changes where measurement said so (docs/trainer.md, "The

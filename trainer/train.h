@@ -64,10 +64,11 @@ inline constexpr int kValidateEveryContinuous = 3;
 // keep improving well past 96 updates after the solve, and the weakest seeds need the most;
 // measured, see docs/trainer.md, "Towards an agent that lands every time".
 inline constexpr int64_t kFastSelectSteps = 294912;
-// The continuous lander's: two cycles of the learning rate (PpoConfig::selection_lr_cycles)
-// of that length each, 144 updates of 16 x 256 steps in all; docs/trainer.md, "A second cycle
-// for the continuous lander".
-inline constexpr int64_t kFastSelectStepsContinuous = 2 * kFastSelectSteps;
+// The continuous lander's: kSelectionLrCyclesContinuous cycles of the learning rate of that
+// length each, 144 updates of 16 x 256 steps in all; docs/trainer.md, "A second cycle for the
+// continuous lander".
+inline constexpr int64_t kFastSelectStepsContinuous =
+    kSelectionLrCyclesContinuous * kFastSelectSteps;
 
 // The validation score the selection phase goes on for past select_steps (see
 // TrainOptions::select_until_score): under it the kept policy is a weak lander by the
