@@ -150,11 +150,14 @@ void AddSelectionFlags(CLI::App* app, TrainOptions* options) {
                       ", article 0; 0 = stop at the solve)")
       ->check(lander::cli::Between<int64_t>(0, 1000000000000000));
   app->add_option("--select-until-score", options->select_until_score,
-                  "once --select-steps are done, go on training and validating until the best "
-                  "validation scores at least this, for at most as long again (no effect with "
-                  "--anneal-over-selection, the default); 0 = off")
-      ->check(lander::cli::Between(0.0, 0.0) | lander::cli::Between(200.0, 400.0))
-      ->capture_default_str();
+                  "once --select-steps are done, if no validation has scored at least this, go "
+                  "on training and validating for at most as long again: with "
+                  "--anneal-over-selection (the default) the learning rate's cycles once more, "
+                  "else until a validation scores it (default: " +
+                      std::to_string(static_cast<int>(kSelectUntilScoreAnnealed)) +
+                      "; without --anneal-over-selection " +
+                      std::to_string(static_cast<int>(kSelectUntilScore)) + "; 0 = off)")
+      ->check(lander::cli::Between(0.0, 0.0) | lander::cli::Between(200.0, 400.0));
   app->add_option("--validate-every", options->validate_every,
                   "updates between validations (default: 10, --continuous 3)")
       ->check(lander::cli::Between(1, 1000000));

@@ -60,8 +60,8 @@ struct PpoConfig {
   // at 1, the network's own distribution.
   double eval_temperature = 1;
   // Once solved, anneal the learning rate (if annealed at all) from its value at the solve to
-  // 0 at the end of the selection phase, instead of at the end of the budget. The phase then
-  // cannot be extended (TrainOptions::select_until_score): training on would change nothing.
+  // 0 at the end of the selection phase, instead of at the end of the budget. An extension of
+  // the phase (TrainOptions::select_until_score) then trains its learning-rate schedule again.
   bool anneal_over_selection = false;
   // With anneal_over_selection: the learning rate falls from its value at the solve to 0 this
   // many times over the selection phase, back at its value at the solve at the start of each

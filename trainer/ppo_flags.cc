@@ -78,8 +78,8 @@ void FastPpoFlags::Add(CLI::App* app) {
       ->check(cli::Between(0.0, 10.0));
   Bind(app, "--anneal-over-selection,!--no-anneal-over-selection",
        &PpoConfig::anneal_over_selection,
-       "once solved, anneal the learning rate to 0 over the selection phase (which then is "
-       "not extended: --select-until-score has no effect)");
+       "once solved, anneal the learning rate to 0 over the selection phase (an extension "
+       "for --select-until-score trains that schedule again)");
   Bind(app, "--selection-lr-cycles", &PpoConfig::selection_lr_cycles,
        "with --anneal-over-selection, how many times the learning rate falls from its value "
        "at the solve to 0 over the selection phase (back at it at each 1/N of the phase; the "

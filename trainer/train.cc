@@ -52,7 +52,7 @@ Status CheckOptions(const TrainOptions& o) {
   }
   LANDER_RETURN_IF_ERROR(ValidateOptions(o.env));
   if (o.validate_every == 0) return Status::InvalidArgument("--validate-every must be >= 1");
-  if (o.select_until_score != 0 && !(o.select_until_score >= 200 && o.select_until_score <= 400)) {
+  if (o.select_until_score > 0 && !(o.select_until_score >= 200 && o.select_until_score <= 400)) {
     return Status::InvalidArgument("--select-until-score must be 0 (off) or in [200, 400]");
   }
   if (o.validate_episodes < 1 || o.validate_episodes > 1024) {
@@ -160,6 +160,11 @@ int64_t SelectSteps(const TrainOptions& options) {
   return options.env.continuous ? kFastSelectStepsContinuous : kFastSelectSteps;
 }
 
+double SelectUntilScore(const TrainOptions& options) {
+  if (options.select_until_score >= 0) return options.select_until_score;
+  return options.fast.anneal_over_selection ? kSelectUntilScoreAnnealed : kSelectUntilScore;
+}
+
 int ValidateEvery(const TrainOptions& options) {
   if (options.validate_every >= 1) return options.validate_every;
   return options.env.continuous ? kValidateEveryContinuous : kValidateEvery;
@@ -227,8 +232,9 @@ class TrainingRun {
   // The selection phase may end: no bar is set, or the best validation meets it (or
   // validation is off, so nothing could meet it).
   bool GoodEnoughToStop() const;
-  // Says once, when select_steps are done, that the phase goes on for the bar.
-  void AnnounceExtension();
+  // Once select_steps are done (and the policy they end with validated): whether the phase
+  // goes on for the bar; says so once.
+  void DecideExtension();
   // The fast preset's PpoConfig::anneal_over_selection.
   bool AnnealsOverSelection() const { return !article_ && o_.fast.anneal_over_selection; }
   // The fraction of the budget spent, for the learning-rate schedule.
@@ -246,6 +252,9 @@ class TrainingRun {
   int LrCycles() const { return AnnealsOverSelection() ? o_.fast.selection_lr_cycles : 1; }
   // The env steps of one of them.
   double CycleLength() const;
+  // An annealed extension's env steps as they will be trained: select_steps_, or what the
+  // budget leaves after the phase if less.
+  int64_t ExtensionLength() const;
 
   // Selection: from the solve on, validates at once, every validate_every updates and at the
   // very end. A failed validation costs the run its score, not its training.
@@ -298,6 +307,7 @@ class TrainingRun {
   // The preset's defaults, resolved.
   bool article_ = false;
   int64_t max_steps_ = 0, max_episodes_ = 0, select_steps_ = 0;
+  double select_until_score_ = 0;
   int validate_every_ = 0;
   int exam_candidates_ = 0;
   int log_every_ = 0;
@@ -315,11 +325,13 @@ class TrainingRun {
   UpdateStats last_update_;
   bool have_update_ = false;
 
-  // Updates at the last validation try, whether or not it worked (a resumed run carries on
-  // its schedule); -1: none yet.
+  // Updates at the last validation try on schedule, whether or not it worked (a resumed run
+  // carries on its schedule), and at the last try of any kind; -1: none yet.
   int64_t last_validation_attempt_ = -1;
+  int64_t last_attempt_updates_ = -1;
   bool validation_off_ = false;  // after an error retrying cannot cure
-  bool extension_announced_ = false;
+  // The phase goes on past select_steps for the bar (DecideExtension); checkpoints carry it.
+  bool extended_ = false;
 };
 
 Status TrainingRun::Prepare() {
@@ -334,6 +346,7 @@ Status TrainingRun::Prepare() {
   max_episodes_ = o_.max_episodes >= 0 ? o_.max_episodes : (article_ ? 3000 : 0);
   log_every_ = o_.log_every >= 0 ? o_.log_every : (article_ ? 10 : 100);
   select_steps_ = SelectSteps(o_);
+  select_until_score_ = SelectUntilScore(o_);
   validate_every_ = ValidateEvery(o_);
   exam_candidates_ = ExamCandidates(o_);
 
@@ -345,6 +358,7 @@ Status TrainingRun::Prepare() {
   }
   if (!history_.validations().empty()) {
     last_validation_attempt_ = history_.validations().back().updates;
+    last_attempt_updates_ = last_validation_attempt_;
   }
   return PrepareOutput();
 }
@@ -371,6 +385,7 @@ Status TrainingRun::RestoreStateFrom(const Checkpoint& resumed) {
   result_->solved_at_wall_seconds = counters.value("solved_at_wall_seconds", 0.0);
   result_->solved = result_->solved_at_episode > 0;
   result_->validation_env_steps = counters.value("validation_env_steps", int64_t{0});
+  extended_ = counters.value("selection_extended", false);
   LANDER_RETURN_IF_ERROR(history_.FromJson(resumed.header.at("history")));
   spdlog::info("resuming {} from {}: {} episodes, {} env steps, {} updates", o_.preset,
                o_.resume_from, history_.episodes().size(), env_steps_, updates_);
@@ -419,7 +434,7 @@ Status TrainingRun::Run() {
     }
     Record(r, steps_per_second);
     MaybeValidate();
-    AnnounceExtension();
+    DecideExtension();
     if (SecondsSince(last_progress_) >= o_.progress_every_seconds) {
       ProgressLine(steps_per_second);
       last_progress_ = Clock::now();
@@ -539,8 +554,11 @@ bool TrainingRun::SolvedNow() const {
 
 bool TrainingRun::Finished() const {
   const int64_t selected = StepsSinceSolve();
-  if (selected >= select_steps_ && (GoodEnoughToStop() || selected >= 2 * select_steps_)) {
-    return true;
+  if (selected >= select_steps_) {
+    if (selected >= 2 * select_steps_) return true;
+    // Annealed, an extension runs whole, so that its last cycle ends with the rate at 0;
+    // otherwise it ends as soon as a validation meets the bar.
+    if (AnnealsOverSelection() ? !extended_ : GoodEnoughToStop()) return true;
   }
   if (max_steps_ > 0 && env_steps_ >= max_steps_) return true;
   return max_episodes_ > 0 && static_cast<int64_t>(history_.episodes().size()) >= max_episodes_;
@@ -552,25 +570,27 @@ int64_t TrainingRun::StepsSinceSolve() const {
 }
 
 bool TrainingRun::GoodEnoughToStop() const {
-  // Annealed over the selection, the learning rate is 0 by then: training on would change
-  // nothing.
-  if (o_.select_until_score == 0 || select_steps_ <= 0 || validation_off_ ||
-      AnnealsOverSelection()) {
-    return true;
-  }
+  if (select_until_score_ == 0 || select_steps_ <= 0 || validation_off_) return true;
   const ValidationRow* best = history_.BestValidation();
-  return best != nullptr && best->score() >= o_.select_until_score;
+  return best != nullptr && best->score() >= select_until_score_;
 }
 
-void TrainingRun::AnnounceExtension() {
-  if (extension_announced_ || StepsSinceSolve() < select_steps_ || GoodEnoughToStop()) return;
-  extension_announced_ = true;
+// Called after MaybeValidate: at the update that ends the phase, Finished() holds until an
+// annealed extension is decided here, so that update's policy has been validated first.
+void TrainingRun::DecideExtension() {
+  const int64_t selected = StepsSinceSolve();
+  if (extended_ || selected < select_steps_ || selected >= 2 * select_steps_ ||
+      GoodEnoughToStop() || (max_steps_ > 0 && env_steps_ >= max_steps_)) {
+    return;
+  }
+  extended_ = true;
   const ValidationRow* best = history_.BestValidation();
-  char buf[200];
-  std::snprintf(buf, sizeof(buf),
-                "Selection phase extended: the best validation scored %.1f, under %.1f; training "
-                "on until one reaches it, for at most as long again",
-                best != nullptr ? best->score() : 0.0, o_.select_until_score);
+  char buf[240];
+  std::snprintf(
+      buf, sizeof(buf), "Selection phase extended: the best validation scored %.1f, under %.1f; %s",
+      best != nullptr ? best->score() : 0.0, select_until_score_,
+      AnnealsOverSelection() ? "training the phase's learning-rate schedule once more"
+                             : "training on until one reaches it, for at most as long again");
   out_ << buf << std::endl;
 }
 
@@ -582,11 +602,15 @@ double TrainingRun::BudgetFraction() const {
   if (AnnealsOverSelection() && result_->solved && o_.stop_when_solved && select_steps_ > 0 &&
       max_steps_ > 0) {
     // From where the budget's schedule stood at the solve down to 0 at the end of each cycle
-    // (PpoConfig::selection_lr_cycles), the last one ending with the phase.
+    // (PpoConfig::selection_lr_cycles), the last one ending with the phase; an extension
+    // repeats the phase's cycles over its own length.
     const double at_solve = std::min(
         1.0, static_cast<double>(result_->solved_at_env_steps) / static_cast<double>(max_steps_));
-    const double since = static_cast<double>(env_steps_ - result_->solved_at_env_steps);
-    const double cycle = CycleLength();
+    const int64_t selected = env_steps_ - result_->solved_at_env_steps;
+    const bool in_extension = extended_ && selected >= select_steps_;
+    const double since = static_cast<double>(in_extension ? selected - select_steps_ : selected);
+    const double cycle =
+        in_extension ? static_cast<double>(ExtensionLength()) / LrCycles() : CycleLength();
     const double last = static_cast<double>(LrCycles() - 1);
     const double index = std::min(std::floor(since / cycle), last);
     const double done = std::min(1.0, (since - index * cycle) / cycle);
@@ -614,13 +638,21 @@ int64_t TrainingRun::SelectionLength() const {
   return std::clamp<int64_t>(max_steps_ - result_->solved_at_env_steps, 1, select_steps_);
 }
 
+int64_t TrainingRun::ExtensionLength() const {
+  if (max_steps_ <= 0) return select_steps_;
+  return std::clamp<int64_t>(max_steps_ - result_->solved_at_env_steps - select_steps_, 1,
+                             select_steps_);
+}
+
 void TrainingRun::MaybeValidate() {
   if (select_steps_ <= 0 || !result_->solved || validation_off_) return;
   const int64_t last = last_validation_attempt_;
-  if (!(last < 0 || updates_ - last >= validate_every_ || (Finished() && last != updates_))) {
-    return;
-  }
-  last_validation_attempt_ = updates_;
+  const bool on_schedule = last < 0 || updates_ - last >= validate_every_;
+  // The policy the phase ends with too, off the schedule, which an extension keeps.
+  const bool at_end = Finished() && last_attempt_updates_ != updates_;
+  if (!on_schedule && !at_end) return;
+  if (on_schedule) last_validation_attempt_ = updates_;
+  last_attempt_updates_ = updates_;
   const Status v = ValidateAndKeepBest();
   if (!v.ok() && IsRetryable(v)) {
     spdlog::warn("validation at {} env steps skipped ({}); the next one is due in {} updates",
@@ -831,7 +863,8 @@ Checkpoint TrainingRun::Snapshot() {
                           {"solved_at_episode", result_->solved_at_episode},
                           {"solved_at_env_steps", result_->solved_at_env_steps},
                           {"solved_at_wall_seconds", result_->solved_at_wall_seconds},
-                          {"validation_env_steps", result_->validation_env_steps}};
+                          {"validation_env_steps", result_->validation_env_steps},
+                          {"selection_extended", extended_}};
   c.header["history"] = history_.ToJson();
   algorithm_->Save(&c);
   return c;

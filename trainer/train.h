@@ -7,7 +7,8 @@
 // Selection: a policy that has just met the solve rule (a mean over 100 *stochastic* episodes
 // spread over many updates) is good on average but uneven from one update to the next; its
 // deterministic return swings by +-25 between neighbouring updates. So once solved, the loop
-// keeps training for select_steps env steps and validates the policy every validate_every
+// keeps training for select_steps env steps (longer where no validation meets
+// select_until_score) and validates the policy every validate_every
 // updates (Validate: one deterministic episode on each of validate_episodes envs and one
 // sampled episode on each of validate_sampled_episodes more, the same seeds and sampling noise
 // every time); the best-validated policy is written to best.bin, which is what `eval`
@@ -71,11 +72,17 @@ inline constexpr int64_t kFastSelectStepsContinuous =
     kSelectionLrCyclesContinuous * kFastSelectSteps;
 
 // The validation score the selection phase goes on for past select_steps (see
-// TrainOptions::select_until_score): under it the kept policy is a weak lander by the
-// trainer's own measure. Every tuning seed's best validation reached it within the phase, so
-// it only lengthens runs whose policy has not recovered from a collapse; see docs/trainer.md,
-// "Towards an agent that lands every time".
+// TrainOptions::select_until_score), without anneal_over_selection: under it the kept policy
+// is a weak lander by the trainer's own measure. Every tuning seed's best validation reached
+// it within the phase, so it only lengthens runs whose policy has not recovered from a
+// collapse; see docs/trainer.md, "Towards an agent that lands every time".
 inline constexpr double kSelectUntilScore = 260;
+// The bar with anneal_over_selection, where the extension trains the learning rate's cycles
+// once more: the tuning seeds whose best validation of the phase stayed under it (discrete 6
+// of 20, continuous 3) are the ones a further cycle makes better landers (among them every
+// discrete one whose deterministic mean was under 260). Measured, see docs/trainer.md, "A
+// second cycle where the first falls short".
+inline constexpr double kSelectUntilScoreAnnealed = 270;
 
 // Sampled validation episodes play other landers than the deterministic ones.
 inline constexpr uint64_t kSampledValidationSeedOffset = 5000;
@@ -113,11 +120,13 @@ struct TrainOptions {
   // the default of the preset and variant (SelectSteps); 0 = no validation, stop at the solve.
   // Without stop_when_solved, validation runs from the solve to the end of the budget.
   int64_t select_steps = -1;
-  // Once select_steps are done, the phase goes on (validating on schedule) until the best
-  // validation's score is at least this, for at most select_steps more (and within the
-  // budget); 0 = stop at select_steps. Otherwise in [200, 400]: a bar under the solve rule's
-  // 200 means nothing.
-  double select_until_score = kSelectUntilScore;
+  // When select_steps are done (the policy they end with validated), if no validation has
+  // scored at least this, the phase goes on, validating on schedule, for at most select_steps
+  // more (and within the budget): with fast.anneal_over_selection it trains the phase's
+  // learning-rate cycles once more, whole; without, until a validation meets the bar. 0 =
+  // stop at select_steps; < 0 takes the default (SelectUntilScore); otherwise in [200, 400]:
+  // a bar under the solve rule's 200 means nothing.
+  double select_until_score = -1;
   // Updates between validations; < 0 takes the variant's default (ValidateEvery).
   int validate_every = -1;
   int validate_episodes = 32;  // envs (one deterministic episode each) per validation
@@ -170,6 +179,9 @@ struct TrainResult {
 // (fast: kFastSelectSteps, with env.continuous kFastSelectStepsContinuous; article: 0, it
 // stops where the article does).
 int64_t SelectSteps(const TrainOptions& options);
+// The selection bar for `options`: select_until_score if >= 0, else with
+// fast.anneal_over_selection kSelectUntilScoreAnnealed, without it kSelectUntilScore.
+double SelectUntilScore(const TrainOptions& options);
 // Updates between validations for `options`: validate_every if >= 1, else the variant's
 // default (kValidateEvery, with env.continuous kValidateEveryContinuous).
 int ValidateEvery(const TrainOptions& options);

@@ -374,7 +374,18 @@ TEST(SelectionDefaultsTest, FollowThePresetAndVariantAndTheFlagsOverrideThem) {
     EXPECT_EQ(ExamCandidates(o), continuous ? 0 : 3);
     o.exam_candidates = 5;
     EXPECT_EQ(ExamCandidates(o), 5) << continuous;
+    // The bar: its cycles once more for an annealed phase under 270, both variants.
+    o.fast = FastPpoDefaults(continuous);
+    o.select_until_score = -1;
+    EXPECT_EQ(SelectUntilScore(o), kSelectUntilScoreAnnealed) << continuous;
+    o.fast.anneal_over_selection = false;
+    EXPECT_EQ(SelectUntilScore(o), kSelectUntilScore) << continuous;
+    for (const double given : {0.0, 280.0}) {
+      o.select_until_score = given;
+      EXPECT_EQ(SelectUntilScore(o), given) << continuous;
+    }
   }
+  EXPECT_EQ(kSelectUntilScoreAnnealed, 270);
   TrainOptions article;
   article.preset = kPresetArticle;
   EXPECT_EQ(SelectSteps(article), 0);
@@ -501,16 +512,66 @@ TEST_F(TrainTest, SelectionGoesOnUnderTheBarForAtMostAsLongAgain) {
   };
   o.select_until_score = 250;
   expect_not_extended(o, "met");
-
-  // Annealed to 0 over the phase, the learning rate would leave nothing to train on with: the
-  // phase ends at select_steps under the bar too.
-  o.select_until_score = 260;
   o.fast.anneal_over_selection = true;
-  expect_not_extended(o, "annealed");
+  o.max_env_steps = 10000;
+  expect_not_extended(o, "met-annealed");
+}
+
+// Annealed over the phase, an extension trains the learning rate's schedule once more, over
+// as long again: the phase's 700 steps end in update 5 (1280 >= 500 + 700), whose policy is
+// validated before the bar (260, over every validation's 250) extends it; the extension's
+// rate restarts from its value at the solve and falls to 0 at 1900 steps, ending in update 8.
+// Validation keeps its grid (every 2 updates from the solve), and checkpoints carry the
+// extension.
+TEST_F(TrainTest, AnnealedSelectionUnderTheBarTrainsItsScheduleOnceMore) {
+  TrainOptions o = Tiny("run");
+  o.max_env_steps = 10000;
+  o.select_steps = 700;
+  o.validate_every = 2;
+  o.validate_episodes = 3;
+  o.validate_sampled_episodes = 0;
+  o.fast.anneal_over_selection = true;
+  o.select_until_score = 260;
+  std::ostringstream out;
+  o.out = &out;
+  TrainResult r;
+  ASSERT_TRUE(Train(o, &paying_50_, nullptr, nullptr, &r).ok());
+  EXPECT_EQ(r.solved_at_env_steps, 500);
+  EXPECT_EQ(r.env_steps, 8 * 256);
+  std::vector<int64_t> validated;
+  for (const ValidationRow& v : r.history.validations()) validated.push_back(v.updates);
+  EXPECT_EQ(validated, (std::vector<int64_t>{2, 4, 5, 6, 8}));
+  const auto& u = r.history.updates();
+  const double lr = o.fast.learning_rate;
+  for (int k = 6; k <= 8; ++k) {  // update k starts at (k - 1) * 256 env steps
+    const double done = ((k - 1) * 256.0 - 500 - 700) / 700;
+    EXPECT_NEAR(u[k - 1].stats.learning_rate, lr * (1 - (0.05 + 0.95 * done)), 1e-12) << k;
+  }
+  EXPECT_GT(u[5].stats.learning_rate, u[4].stats.learning_rate);  // the restart
+  const std::string said =
+      "Selection phase extended: the best validation scored 250.0, under 260.0; training the "
+      "phase's learning-rate schedule once more";
+  EXPECT_NE(out.str().find(said), std::string::npos) << out.str();
+  Checkpoint last;
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &last).ok());
+  EXPECT_EQ(last.header["counters"]["selection_extended"], true);
+
+  // Resumed, the finished run stays finished; a bar of 0 never extends.
+  TrainOptions resumed = Tiny();
+  resumed.resume_from = r.checkpoint_path;
+  resumed.select_until_score = 260;
+  TrainResult again;
+  ASSERT_TRUE(Train(resumed, &paying_50_, nullptr, nullptr, &again).ok());
+  EXPECT_EQ(again.env_steps, 8 * 256);
+  o.select_until_score = 0;
+  o.output_dir = (dir_ / "no-bar").string();
+  TrainResult plain;
+  ASSERT_TRUE(Train(o, &paying_50_, nullptr, nullptr, &plain).ok());
+  EXPECT_EQ(plain.env_steps, 5 * 256);
 }
 
 TEST_F(TrainTest, SelectionBarOutsideItsRangeIsRefused) {
-  for (const double bar : {150.0, 199.9, 400.1, -5.0}) {
+  for (const double bar : {150.0, 199.9, 400.1}) {
     TrainOptions o = Tiny("run");
     o.select_until_score = bar;
     TrainResult r;
