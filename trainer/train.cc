@@ -232,7 +232,7 @@ class TrainingRun {
   // The selection phase may end: no bar is set, or the best validation meets it (or
   // validation is off, so nothing could meet it).
   bool GoodEnoughToStop() const;
-  // Once select_steps are done (and the policy they end with validated): whether the phase
+  // Once select_steps are done (annealed: the policy they end with validated): whether the phase
   // goes on for the bar; says so once.
   void DecideExtension();
   // The fast preset's PpoConfig::anneal_over_selection.

@@ -120,7 +120,7 @@ struct TrainOptions {
   // the default of the preset and variant (SelectSteps); 0 = no validation, stop at the solve.
   // Without stop_when_solved, validation runs from the solve to the end of the budget.
   int64_t select_steps = -1;
-  // When select_steps are done (the policy they end with validated), if no validation has
+  // When select_steps are done (annealed: the policy they end with validated), if none has
   // scored at least this, the phase goes on, validating on schedule, for at most select_steps
   // more (and within the budget): with fast.anneal_over_selection it trains the phase's
   // learning-rate cycles once more, whole; without, until a validation meets the bar. 0 =
