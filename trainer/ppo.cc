@@ -47,9 +47,10 @@ PpoConfig FastPpoDefaults(bool continuous) {
   // annealed once it failed twice as many, but annealed twice, the rate back at its value at
   // the solve halfway through a phase twice as long (kFastSelectStepsContinuous), every mean
   // rises and fewer landings fail in both modes; docs/trainer.md, "A second cycle for the
-  // continuous lander". (The discrete lander gains as much from a second cycle, but its
-  // training steps alone would take it past its wall-clock target.) Not the initialiser,
-  // for the same reason as above.
+  // continuous lander". (The discrete lander gains as much from a second cycle, but on every
+  // run it would take the discrete lander past its wall-clock target; it trains one only
+  // where the first falls short, TrainOptions::select_until_score.) Not the initialiser, for
+  // the same reason as above.
   c.anneal_over_selection = true;
   c.selection_lr_cycles = continuous ? kSelectionLrCyclesContinuous : kSelectionLrCycles;
   if (!continuous) return c;

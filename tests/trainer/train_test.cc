@@ -58,6 +58,18 @@ class TrainTest : public ::testing::Test {
     return o;
   }
 
+  // Tiny, validating 3 deterministic envs every 2 updates of a 700-step selection phase
+  // (updates 3..5 on the scripted envs) under a bar of 260, over the 250 they always score.
+  TrainOptions UnderTheBar(const std::string& sub) {
+    TrainOptions o = Tiny(sub);
+    o.select_steps = 700;
+    o.validate_every = 2;
+    o.validate_episodes = 3;
+    o.validate_sampled_episodes = 0;
+    o.select_until_score = 260;
+    return o;
+  }
+
   // Tiny, unbudgeted, validating 3 envs after every update of a 700-step selection phase:
   // on the scripted envs (100 episodes of 5 steps in the first 2 updates) it ends in update 5.
   TrainOptions Validating(const std::string& sub) {
@@ -478,13 +490,8 @@ TEST_F(TrainTest, SelectionTrainsOnAfterTheSolveValidatingAndKeepsTheBest) {
 // says so once; a bar of 250 is met by the first validation, so the run ends where it would
 // without a bar.
 TEST_F(TrainTest, SelectionGoesOnUnderTheBarForAtMostAsLongAgain) {
-  TrainOptions o = Tiny("run");
-  o.max_env_steps = 0;
-  o.select_steps = 700;  // updates 3..5; as long again ends in update 8 (500 + 1400 <= 2048)
-  o.validate_every = 2;
-  o.validate_episodes = 3;
-  o.validate_sampled_episodes = 0;
-  o.select_until_score = 260;
+  TrainOptions o = UnderTheBar("run");
+  o.max_env_steps = 0;  // as long again ends in update 8 (500 + 1400 <= 2048)
   std::ostringstream out;
   o.out = &out;
   TrainResult r;
@@ -524,14 +531,9 @@ TEST_F(TrainTest, SelectionGoesOnUnderTheBarForAtMostAsLongAgain) {
 // Validation keeps its grid (every 2 updates from the solve), and checkpoints carry the
 // extension.
 TEST_F(TrainTest, AnnealedSelectionUnderTheBarTrainsItsScheduleOnceMore) {
-  TrainOptions o = Tiny("run");
+  TrainOptions o = UnderTheBar("run");
   o.max_env_steps = 10000;
-  o.select_steps = 700;
-  o.validate_every = 2;
-  o.validate_episodes = 3;
-  o.validate_sampled_episodes = 0;
   o.fast.anneal_over_selection = true;
-  o.select_until_score = 260;
   std::ostringstream out;
   o.out = &out;
   TrainResult r;
