@@ -18,6 +18,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -407,104 +408,168 @@ TEST(ServerLifecycleTest, MetricsCountTheWorkAndPassPromtool) {
   EXPECT_TRUE(session.Finish().ok());
 }
 
+// Random, half-valid and invalid requests of every kind, with vector ids that are live, closed
+// or never existed (the generator learns the ids the server hands out).
+class HostileRequests {
+ public:
+  explicit HostileRequests(uint64_t seed) : rng_(seed) {}
+
+  v1::SessionRequest Next() {
+    v1::SessionRequest r;
+    switch (Pick(0, 6)) {
+      case 0:
+        RandomMake(r.mutable_make());
+        break;
+      case 1:
+        RandomReset(r.mutable_reset());
+        break;
+      case 2:
+      case 3:
+        RandomStep(r.mutable_step());
+        break;
+      case 4:
+        r.mutable_close()->set_vector_id(RandomId());
+        break;
+      case 5:
+        r.mutable_render()->set_vector_id(RandomId());
+        r.mutable_render()->set_env_index(Pick(-2, 40));
+        r.mutable_render()->set_format(static_cast<v1::ImageFormat>(Pick(-1, 2)));
+        break;
+      default:
+        break;  // empty request
+    }
+    return r;
+  }
+
+  void Learn(uint64_t id) { ids_.push_back(id); }
+
+ private:
+  static constexpr double kNasty[] = {0.0,
+                                      -1.0,
+                                      -10.0,
+                                      -11.99,
+                                      -12.0,
+                                      5.0,
+                                      1e300,
+                                      -1e300,
+                                      std::numeric_limits<double>::quiet_NaN(),
+                                      std::numeric_limits<double>::infinity()};
+
+  int Pick(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng_); }
+  double Nasty() { return kNasty[Pick(0, 9)]; }
+  uint64_t RandomId() { return ids_[Pick(0, static_cast<int>(ids_.size()) - 1)]; }
+
+  void RandomMake(v1::MakeRequest* m) {
+    m->set_num_envs(Pick(-2, 40));
+    if (Pick(0, 1)) m->set_seed(rng_());
+    m->set_autoreset_mode(static_cast<v1::AutoresetMode>(Pick(-1, 3)));
+    auto* o = m->mutable_options();
+    o->set_continuous(Pick(0, 1));
+    if (Pick(0, 2) == 0) o->set_gravity(Nasty());
+    o->set_enable_wind(Pick(0, 1));
+    if (Pick(0, 2) == 0) o->set_wind_power(Nasty());
+    if (Pick(0, 2) == 0) o->set_turbulence_power(Nasty());
+    if (Pick(0, 2) == 0) o->set_max_episode_steps(Pick(-3, 50));
+    o->set_render(Pick(0, 3) == 0);
+  }
+
+  void RandomReset(v1::ResetRequest* q) {
+    q->set_vector_id(RandomId());
+    if (Pick(0, 2) == 0) q->set_seed(rng_());
+    for (int k = Pick(0, 3) == 0 ? Pick(0, 40) : 0; k > 0; --k) q->add_seeds(rng_());
+    for (int k = Pick(0, 3) == 0 ? Pick(0, 40) : 0; k > 0; --k) q->add_mask(Pick(0, 1));
+  }
+
+  void RandomStep(v1::StepRequest* q) {
+    q->set_vector_id(RandomId());
+    for (int k = Pick(0, 40); k > 0; --k) q->add_discrete_actions(Pick(-2, 5));
+    if (Pick(0, 2) == 0) {
+      q->clear_discrete_actions();
+      for (int k = Pick(0, 80); k > 0; --k) {
+        q->add_continuous_actions(static_cast<float>(Nasty()));
+      }
+    }
+  }
+
+  std::mt19937_64 rng_;
+  std::vector<uint64_t> ids_ = {0, 1, ~0ull};
+};
+
+// Whether `a` answers `q` in kind: the response of its request's type, or an error with a code
+// and a message (an empty request must get an error).
+bool AnswersInKind(const v1::SessionRequest& q, const v1::SessionResponse& a) {
+  if (a.has_error()) return a.error().code() != 0 && !a.error().message().empty();
+  switch (q.request_case()) {
+    case v1::SessionRequest::kMake:
+      return a.has_make();
+    case v1::SessionRequest::kReset:
+      return a.has_reset();
+    case v1::SessionRequest::kStep:
+      return a.has_step();
+    case v1::SessionRequest::kClose:
+      return a.has_close();
+    case v1::SessionRequest::kRender:
+      return a.has_render();
+    default:
+      return false;
+  }
+}
+
+// Sends `q` as the unary call of its kind; nullopt for kinds the test does not send unary.
+std::optional<grpc::Status> CallUnary(v1::LanderService::Stub* stub, const std::string& client,
+                                      const v1::SessionRequest& q) {
+  auto context = ClientContextFor(client);
+  if (q.has_reset()) {
+    v1::ResetResponse r;
+    return stub->Reset(context.get(), q.reset(), &r);
+  }
+  if (q.has_step()) {
+    v1::StepResponse r;
+    return stub->Step(context.get(), q.step(), &r);
+  }
+  if (q.has_close()) {
+    v1::CloseResponse r;
+    return stub->Close(context.get(), q.close(), &r);
+  }
+  return std::nullopt;
+}
+
+// Calls `method` with bytes that are not a protobuf message; returns the call's status.
+grpc::Status CallWithUndecodableBytes(const std::string& address, const std::string& method) {
+  grpc::GenericStub generic(ChannelTo(address));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  grpc::CompletionQueue cq;
+  const char garbage[] = "\xff\xff\xff\xff\x0f\x12\x34 not a message";
+  grpc::Slice slice(garbage, sizeof garbage);
+  grpc::ByteBuffer request(&slice, 1);
+  grpc::ByteBuffer response;
+  grpc::Status status;
+  auto call = generic.PrepareUnaryCall(&context, method, request, &cq);
+  call->StartCall();
+  call->Finish(&response, &status, nullptr);
+  void* tag;
+  bool ok;
+  EXPECT_TRUE(cq.Next(&tag, &ok));
+  return status;
+}
+
 // A hostile client: thousands of random, half-valid and invalid requests on a session and
 // as unary calls, and undecodable bytes. Every request gets exactly one answer of its own kind
 // or an error, the server keeps serving, and its accounting stays exact.
 TEST(ServerLifecycleTest, RandomAndMalformedRequestsNeverHurtTheServer) {
   auto server = StartServerOrDie({"--max-envs", "256", "--max-batch", "32"});
   auto stub = NewStub(server->grpc_address());
-  std::mt19937_64 rng(20260101);
-  auto pick = [&](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
-  const double nasty[] = {0.0,
-                          -1.0,
-                          -10.0,
-                          -11.99,
-                          -12.0,
-                          5.0,
-                          1e300,
-                          -1e300,
-                          std::numeric_limits<double>::quiet_NaN(),
-                          std::numeric_limits<double>::infinity()};
-  std::vector<uint64_t> ids = {0, 1, ~0ull};
-  std::map<uint64_t, int> live;  // vectors of the session, with their sizes
-  auto random_id = [&] { return ids[pick(0, static_cast<int>(ids.size()) - 1)]; };
-  auto random_request = [&]() {
-    v1::SessionRequest r;
-    switch (pick(0, 6)) {
-      case 0: {
-        auto* m = r.mutable_make();
-        m->set_num_envs(pick(-2, 40));
-        if (pick(0, 1)) m->set_seed(rng());
-        m->set_autoreset_mode(static_cast<v1::AutoresetMode>(pick(-1, 3)));
-        auto* o = m->mutable_options();
-        o->set_continuous(pick(0, 1));
-        if (pick(0, 2) == 0) o->set_gravity(nasty[pick(0, 9)]);
-        o->set_enable_wind(pick(0, 1));
-        if (pick(0, 2) == 0) o->set_wind_power(nasty[pick(0, 9)]);
-        if (pick(0, 2) == 0) o->set_turbulence_power(nasty[pick(0, 9)]);
-        if (pick(0, 2) == 0) o->set_max_episode_steps(pick(-3, 50));
-        o->set_render(pick(0, 3) == 0);
-        break;
-      }
-      case 1: {
-        auto* q = r.mutable_reset();
-        q->set_vector_id(random_id());
-        if (pick(0, 2) == 0) q->set_seed(rng());
-        for (int k = pick(0, 3) == 0 ? pick(0, 40) : 0; k > 0; --k) q->add_seeds(rng());
-        for (int k = pick(0, 3) == 0 ? pick(0, 40) : 0; k > 0; --k) q->add_mask(pick(0, 1));
-        break;
-      }
-      case 2:
-      case 3: {
-        auto* q = r.mutable_step();
-        q->set_vector_id(random_id());
-        for (int k = pick(0, 40); k > 0; --k) q->add_discrete_actions(pick(-2, 5));
-        if (pick(0, 2) == 0) {
-          q->clear_discrete_actions();
-          for (int k = pick(0, 80); k > 0; --k) {
-            q->add_continuous_actions(static_cast<float>(nasty[pick(0, 9)]));
-          }
-        }
-        break;
-      }
-      case 4:
-        r.mutable_close()->set_vector_id(random_id());
-        break;
-      case 5:
-        r.mutable_render()->set_vector_id(random_id());
-        r.mutable_render()->set_env_index(pick(-2, 40));
-        r.mutable_render()->set_format(static_cast<v1::ImageFormat>(pick(-1, 2)));
-        break;
-      default:
-        break;  // empty request
-    }
-    return r;
-  };
-  auto matches = [](const v1::SessionRequest& q, const v1::SessionResponse& a) {
-    if (a.has_error()) return a.error().code() != 0 && !a.error().message().empty();
-    switch (q.request_case()) {
-      case v1::SessionRequest::kMake:
-        return a.has_make();
-      case v1::SessionRequest::kReset:
-        return a.has_reset();
-      case v1::SessionRequest::kStep:
-        return a.has_step();
-      case v1::SessionRequest::kClose:
-        return a.has_close();
-      case v1::SessionRequest::kRender:
-        return a.has_render();
-      default:
-        return false;  // an empty request must be an error
-    }
-  };
+  HostileRequests requests(20260101);
   {
     SessionClient session(stub.get(), "hostile");
+    std::map<uint64_t, int> live;  // vectors of the session, with their sizes
     for (int i = 0; i < 1500; ++i) {
-      const v1::SessionRequest q = random_request();
+      const v1::SessionRequest q = requests.Next();
       const v1::SessionResponse a = session.Call(q);
-      ASSERT_TRUE(matches(q, a)) << q.DebugString() << " -> " << a.DebugString();
+      ASSERT_TRUE(AnswersInKind(q, a)) << q.DebugString() << " -> " << a.DebugString();
       if (a.has_make()) {
-        ids.push_back(a.make().vector_id());
+        requests.Learn(a.make().vector_id());
         live[a.make().vector_id()] = a.make().num_envs();
       }
       if (a.has_close()) live.erase(q.close().vector_id());
@@ -515,45 +580,16 @@ TEST(ServerLifecycleTest, RandomAndMalformedRequestsNeverHurtTheServer) {
     EXPECT_EQ(Metric(*server, "lander_envs_live"), expected_envs);
     // The same kind of traffic as unary calls from another client, which owns nothing.
     for (int i = 0; i < 300; ++i) {
-      const v1::SessionRequest q = random_request();
-      auto context = ClientContextFor("hostile-unary");
-      grpc::Status status;
-      if (q.has_reset()) {
-        v1::ResetResponse r;
-        status = stub->Reset(context.get(), q.reset(), &r);
-      } else if (q.has_step()) {
-        v1::StepResponse r;
-        status = stub->Step(context.get(), q.step(), &r);
-      } else if (q.has_close()) {
-        v1::CloseResponse r;
-        status = stub->Close(context.get(), q.close(), &r);
-      } else {
-        continue;
-      }
-      EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND) << "not its vectors";
+      const std::optional<grpc::Status> status =
+          CallUnary(stub.get(), "hostile-unary", requests.Next());
+      if (!status) continue;
+      EXPECT_EQ(status->error_code(), grpc::StatusCode::NOT_FOUND) << "not its vectors";
     }
     EXPECT_EQ(Metric(*server, "lander_envs_live"), expected_envs) << "no one else's envs moved";
     EXPECT_TRUE(session.Finish().ok());
   }
-  // Bytes that are not a protobuf message.
-  {
-    grpc::GenericStub generic(ChannelTo(server->grpc_address()));
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-    grpc::CompletionQueue cq;
-    const char garbage[] = "\xff\xff\xff\xff\x0f\x12\x34 not a message";
-    grpc::Slice slice(garbage, sizeof garbage);
-    grpc::ByteBuffer request(&slice, 1);
-    grpc::ByteBuffer response;
-    grpc::Status status;
-    auto call = generic.PrepareUnaryCall(&context, "/lander.v1.LanderService/Step", request, &cq);
-    call->StartCall();
-    call->Finish(&response, &status, nullptr);
-    void* tag;
-    bool ok;
-    ASSERT_TRUE(cq.Next(&tag, &ok));
-    EXPECT_FALSE(status.ok());
-  }
+  EXPECT_FALSE(
+      CallWithUndecodableBytes(server->grpc_address(), "/lander.v1.LanderService/Step").ok());
   EXPECT_TRUE(WaitForMetric(*server, "lander_envs_live", 0.0));
   EXPECT_EQ(HealthCheck(server->grpc_address(), ""), kServing);
   uint64_t id = 0;
@@ -562,133 +598,174 @@ TEST(ServerLifecycleTest, RandomAndMalformedRequestsNeverHurtTheServer) {
   EXPECT_TRUE(UnaryStep(stub.get(), "fine", DiscreteStep(id, std::vector<int32_t>(32, 1))).ok());
 }
 
+// A grpc.health.v1 Watch stream of the server's overall status.
+class HealthWatch {
+ public:
+  explicit HealthWatch(const std::string& address) : stub_(ChannelTo(address)) {
+    call_ = stub_.PrepareCall(&context_, "/grpc.health.v1.Health/Watch", &cq_);
+    call_->StartCall(nullptr);
+    if (!NextOk()) return;
+    call_->WriteLast(google::protobuf::StringValue(), grpc::WriteOptions(), nullptr);
+    started_ = NextOk();
+  }
+  ~HealthWatch() {
+    context_.TryCancel();
+    grpc::Status status;
+    call_->Finish(&status, nullptr);
+    NextOk();
+  }
+  HealthWatch(const HealthWatch&) = delete;
+  HealthWatch& operator=(const HealthWatch&) = delete;
+
+  bool started() const { return started_; }
+
+  // Blocks for the next status the stream reports; nullopt once the stream has ended.
+  std::optional<int> Read() {
+    google::protobuf::Int32Value status;
+    call_->Read(&status, nullptr);
+    if (!NextOk()) return std::nullopt;
+    return status.value();
+  }
+
+ private:
+  bool NextOk() {
+    void* tag;
+    bool ok = false;
+    return cq_.Next(&tag, &ok) && ok;
+  }
+
+  HealthStub stub_;
+  grpc::ClientContext context_;
+  grpc::CompletionQueue cq_;
+  std::unique_ptr<
+      grpc::ClientAsyncReaderWriter<google::protobuf::StringValue, google::protobuf::Int32Value>>
+      call_;
+  bool started_ = false;
+};
+
+// Steps an 8-env vector on a session until the stream is cut or `stop` is set; every reply
+// that arrives must be a step. Thread-safe counters, read while Run runs on another thread.
+struct SessionStepper {
+  std::atomic<int> steps{0};
+  std::atomic<int> errors{0};
+
+  void Run(v1::LanderService::Stub* stub, const std::atomic<bool>& stop) {
+    SessionClient session(stub, "drain");
+    const v1::SessionResponse made = session.Call(AsSession(MakeRequestFor(8, 1)));
+    if (!made.has_make()) {
+      ++errors;
+      return;
+    }
+    const uint64_t id = made.make().vector_id();
+    v1::ResetRequest reset;
+    reset.set_vector_id(id);
+    session.Call(AsSession(reset));
+    while (!stop.load()) {
+      if (!session.Send(AsSession(DiscreteStep(id, std::vector<int32_t>(8, 0))))) break;
+      v1::SessionResponse reply;
+      if (!session.Receive(&reply)) break;
+      ++(reply.has_step() ? steps : errors);
+    }
+  }
+};
+
+// Unary steps of 1,024 envs, each several milliseconds of physics, one after another until
+// one is refused or `stop` is set. MarkTheCallInFlight picks the call running at a moment, to
+// check afterwards how it ended. Calls refused during a drain may be UNAVAILABLE, or
+// CANCELLED when they race the server's GOAWAY; any other error is a failure.
+class UnaryStepper {
+ public:
+  std::atomic<int> calls_started{0};
+  std::atomic<int> ok{0};
+  std::atomic<int> unexpected{0};
+  std::atomic<int> in_flight_code{-1};  // the code of the call marked in flight
+
+  void Run(v1::LanderService::Stub* stub, const std::atomic<bool>& stop) {
+    uint64_t id = 0;
+    if (!UnaryMake(stub, "drain-unary", MakeRequestFor(1024, 2), &id).ok()) return;
+    (void)UnaryReset(stub, "drain-unary", id);
+    const v1::StepRequest step = DiscreteStep(id, std::vector<int32_t>(1024, 0));
+    while (!stop.load()) {
+      const int index = calls_started.load();
+      call_started_ns_ = NowNs();
+      in_call_ = true;
+      const grpc::Status s = UnaryStep(stub, "drain-unary", step);
+      in_call_ = false;
+      calls_started = index + 1;
+      if (index == in_flight_call_.load()) in_flight_code = s.error_code();
+      if (s.ok()) {
+        ++ok;
+        continue;
+      }
+      if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
+          s.error_code() != grpc::StatusCode::CANCELLED) {
+        ++unexpected;
+        ADD_FAILURE() << "unary step ended with " << s.error_code() << ": " << s.error_message();
+      }
+      break;
+    }
+  }
+
+  // Waits (at most 5 s) until a call has been running for 2 ms, so that the server is
+  // executing it, and marks that call as the one in flight.
+  void MarkTheCallInFlight() {
+    const auto give_up = Clock::now() + milliseconds(5000);
+    while (!(in_call_.load() && NowNs() - call_started_ns_.load() > 2'000'000) &&
+           Clock::now() < give_up) {
+      std::this_thread::yield();
+    }
+    in_flight_call_ = calls_started.load();
+  }
+
+ private:
+  static int64_t NowNs() { return Clock::now().time_since_epoch().count(); }
+
+  std::atomic<bool> in_call_{false};
+  std::atomic<int64_t> call_started_ns_{0};
+  std::atomic<int> in_flight_call_{-1};
+};
+
 // SIGTERM while a session streams and unary calls run: health turns NOT_SERVING, in-flight
 // calls finish within the grace period, and the server exits 0.
 TEST(ServerLifecycleTest, GracefulShutdownWithCallsInFlight) {
   auto server = StartServerOrDie({"--grace-period", "1.5", "--max-batch", "1024"});
   auto stub = NewStub(server->grpc_address());
-
-  // A health Watch stream sees SERVING now and NOT_SERVING once draining begins.
-  HealthStub health(ChannelTo(server->grpc_address()));
-  grpc::ClientContext watch_context;
-  grpc::CompletionQueue cq;
-  auto watch = health.PrepareCall(&watch_context, "/grpc.health.v1.Health/Watch", &cq);
-  void* tag;
-  bool ok;
-  watch->StartCall(nullptr);
-  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
-  google::protobuf::StringValue watch_request;
-  watch->WriteLast(watch_request, grpc::WriteOptions(), nullptr);
-  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
-  google::protobuf::Int32Value watched;
-  watch->Read(&watched, nullptr);
-  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
-  EXPECT_EQ(watched.value(), kServing);
+  HealthWatch watch(server->grpc_address());
+  ASSERT_TRUE(watch.started());
+  EXPECT_EQ(watch.Read(), kServing);
 
   std::atomic<bool> stop{false};
-  std::atomic<int> session_steps{0};
-  std::atomic<int> session_errors{0};
-  std::atomic<int> unary_ok{0};
-  std::atomic<int> unary_unexpected{0};
-  std::thread streamer([&] {
-    SessionClient session(stub.get(), "drain");
-    v1::SessionResponse r = session.Call(AsSession(MakeRequestFor(8, 1)));
-    if (!r.has_make()) {
-      ++session_errors;
-      return;
-    }
-    const uint64_t id = r.make().vector_id();
-    v1::ResetRequest reset;
-    reset.set_vector_id(id);
-    session.Call(AsSession(reset));
-    // Keep the stream busy until it is cut; every reply that arrives must be a step.
-    while (!stop.load()) {
-      if (!session.Send(AsSession(DiscreteStep(id, std::vector<int32_t>(8, 0))))) break;
-      v1::SessionResponse reply;
-      if (!session.Receive(&reply)) break;
-      if (reply.has_step()) {
-        ++session_steps;
-      } else {
-        ++session_errors;
-      }
-    }
-  });
-  // Unary steps of 1024 envs, each several milliseconds of physics. SIGTERM is sent while
-  // one of them has been running for 2 ms (so the server is executing it): that call must
-  // succeed. Calls started after SIGTERM may be refused (UNAVAILABLE, or CANCELLED when they
-  // race the server's GOAWAY).
-  std::atomic<int> calls_started{0};
-  std::atomic<bool> in_call{false};
-  std::atomic<int64_t> call_started_ns{0};
-  std::atomic<int> in_flight_call{-1};  // index of the call running at SIGTERM
-  std::atomic<int> in_flight_code{-1};
-  auto now_ns = [] { return Clock::now().time_since_epoch().count(); };
-  std::thread unary([&] {
-    uint64_t id = 0;
-    if (!UnaryMake(stub.get(), "drain-unary", MakeRequestFor(1024, 2), &id).ok()) return;
-    (void)UnaryReset(stub.get(), "drain-unary", id);
-    const v1::StepRequest step = DiscreteStep(id, std::vector<int32_t>(1024, 0));
-    while (!stop.load()) {
-      const int index = calls_started.load();
-      call_started_ns = now_ns();
-      in_call = true;
-      grpc::Status s = UnaryStep(stub.get(), "drain-unary", step);
-      in_call = false;
-      calls_started = index + 1;
-      if (index == in_flight_call.load()) in_flight_code = s.error_code();
-      if (s.ok()) {
-        ++unary_ok;
-        continue;
-      }
-      if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
-          s.error_code() != grpc::StatusCode::CANCELLED) {
-        ++unary_unexpected;
-        ADD_FAILURE() << "unary step ended with " << s.error_code() << ": " << s.error_message();
-      }
-      break;
-    }
-  });
+  SessionStepper session;
+  UnaryStepper unary;
+  std::thread session_thread([&] { session.Run(stub.get(), stop); });
+  std::thread unary_thread([&] { unary.Run(stub.get(), stop); });
   // Both loops must be under way before SIGTERM. A 1,024-env Make, Reset and first Step take
   // a few hundred ms in Release, several times that under a sanitizer or on a loaded machine.
   const auto warm_up_deadline = Clock::now() + milliseconds(20000);
-  while ((session_steps.load() == 0 || calls_started.load() == 0) &&
+  while ((session.steps.load() == 0 || unary.calls_started.load() == 0) &&
          Clock::now() < warm_up_deadline) {
     std::this_thread::sleep_for(milliseconds(10));
   }
-  ASSERT_GT(session_steps.load(), 0);
-  ASSERT_GT(calls_started.load(), 0);
-  const auto give_up = Clock::now() + milliseconds(5000);
-  while (!(in_call.load() && now_ns() - call_started_ns.load() > 2'000'000) &&
-         Clock::now() < give_up) {
-    std::this_thread::yield();
-  }
-  in_flight_call = calls_started.load();
+  const bool warmed_up = session.steps.load() > 0 && unary.calls_started.load() > 0;
+  unary.MarkTheCallInFlight();
   const auto sigterm_at = Clock::now();
   server->Signal(SIGTERM);
 
-  watch->Read(&watched, nullptr);
-  ASSERT_TRUE(cq.Next(&tag, &ok));
-  if (ok) {
-    EXPECT_EQ(watched.value(), kNotServing);
-  }
-  EXPECT_TRUE(ok) << "the Watch stream should report NOT_SERVING before it ends";
-
+  const std::optional<int> draining = watch.Read();
   const std::optional<int> exit_code = server->Wait(milliseconds(8000));
   const double took = std::chrono::duration<double>(Clock::now() - sigterm_at).count();
   stop = true;
-  streamer.join();
-  unary.join();
+  session_thread.join();
+  unary_thread.join();
+  ASSERT_TRUE(warmed_up) << "the session and the unary calls did not start within 20 s";
+  EXPECT_EQ(draining, kNotServing) << "the Watch stream should report NOT_SERVING before it ends";
   ASSERT_TRUE(exit_code.has_value()) << "server still running after SIGTERM";
   EXPECT_EQ(*exit_code, 0);
   EXPECT_LT(took, 1.5 + 2.0) << "drain must end within the grace period";
-  EXPECT_EQ(session_errors.load(), 0);
-  EXPECT_EQ(unary_unexpected.load(), 0);
-  EXPECT_GT(unary_ok.load(), 0);
-  EXPECT_EQ(in_flight_code.load(), 0) << "the unary call in flight at SIGTERM must complete";
-  watch_context.TryCancel();
-  grpc::Status watch_status;
-  watch->Finish(&watch_status, nullptr);
-  cq.Next(&tag, &ok);
+  EXPECT_EQ(session.errors.load(), 0);
+  EXPECT_EQ(unary.unexpected.load(), 0);
+  EXPECT_GT(unary.ok.load(), 0);
+  EXPECT_EQ(unary.in_flight_code.load(), 0) << "the unary call in flight at SIGTERM must complete";
 }
 
 }  // namespace
