@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -24,12 +25,9 @@ using v1::AUTORESET_MODE_SAME_STEP;
 class WireContractTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    server_ = StartServerOrDie({"--workers", "2", "--max-batch", "64"}).release();
+    server_ = StartServerOrDie({"--workers", "2", "--max-batch", "64"});
   }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
+  static void TearDownTestSuite() { server_.reset(); }
   void SetUp() override { stub_ = NewStub(server_->grpc_address()); }
 
   // Unary Make that must succeed.
@@ -66,18 +64,35 @@ class WireContractTest : public ::testing::Test {
     EXPECT_TRUE(status.ok()) << status.error_message();
     return response;
   }
+  // A Step or Reset that must fail with `code` and a message that mentions `hint`.
+  void ExpectStepError(const v1::StepRequest& request, grpc::StatusCode code, const char* hint) {
+    v1::StepResponse response;
+    const grpc::Status status = Step(request, &response);
+    EXPECT_EQ(status.error_code(), code) << status.error_message();
+    EXPECT_NE(status.error_message().find(hint), std::string::npos) << status.error_message();
+  }
+  void ExpectResetError(const v1::ResetRequest& request, grpc::StatusCode code, const char* hint) {
+    v1::ResetResponse response;
+    const grpc::Status status = Reset(request, &response);
+    EXPECT_EQ(status.error_code(), code) << status.error_message();
+    EXPECT_NE(status.error_message().find(hint), std::string::npos) << status.error_message();
+  }
   v1::StepResponse StepOk(const v1::StepRequest& request, const std::string& client = "alice") {
     v1::StepResponse response;
     const grpc::Status status = Step(request, &response, client);
     EXPECT_TRUE(status.ok()) << status.error_message();
     return response;
   }
+  // Every malformed action of a reset discrete vector `id` (3 envs) and continuous `cid` (2
+  // envs), and every malformed reset of `id`, each refused with its code.
+  void ExpectEveryBadActionRefused(uint64_t id, uint64_t cid);
+  void ExpectEveryBadResetRefused(uint64_t id);
 
-  static ServerProcess* server_;
+  static std::unique_ptr<ServerProcess> server_;
   std::unique_ptr<v1::LanderService::Stub> stub_;
 };
 
-ServerProcess* WireContractTest::server_ = nullptr;
+std::unique_ptr<ServerProcess> WireContractTest::server_;
 
 std::vector<int32_t> RandomDiscrete(std::mt19937* rng, int n) {
   std::uniform_int_distribution<int32_t> d(0, 3);
@@ -514,21 +529,52 @@ TEST_F(WireContractTest, MakeErrors) {
   EXPECT_TRUE(session.Finish().ok());
 }
 
+void WireContractTest::ExpectEveryBadActionRefused(uint64_t id, uint64_t cid) {
+  const auto invalid = grpc::StatusCode::INVALID_ARGUMENT;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  ExpectStepError(DiscreteStep(id, {0, 0}), invalid, "3 envs");
+  ExpectStepError(DiscreteStep(id, {0, 0, 0, 0}), invalid, "3 envs");
+  ExpectStepError(DiscreteStep(id, {}), invalid, "3 envs");
+  ExpectStepError(DiscreteStep(id, {0, 4, 0}), invalid, "env 1");
+  ExpectStepError(DiscreteStep(id, {0, 0, -1}), invalid, "env 2");
+  ExpectStepError(ContinuousStep(id, {0, 0, 0, 0, 0, 0}), invalid, "discrete");
+  v1::StepRequest both = DiscreteStep(id, {0, 0, 0});
+  both.add_continuous_actions(0.0f);
+  ExpectStepError(both, invalid, "not both");
+  ExpectStepError(ContinuousStep(cid, {0, 0, nan, 0}), invalid, "env 1");
+  ExpectStepError(ContinuousStep(cid, {inf, 0, 0, 0}), invalid, "finite");
+  ExpectStepError(ContinuousStep(cid, {0, 0, 0}), invalid, "send 4");
+  ExpectStepError(DiscreteStep(cid, {0, 0}), invalid, "continuous");
+  ExpectStepError(DiscreteStep(987654321, {0, 0, 0}), grpc::StatusCode::NOT_FOUND, "make");
+}
+
+void WireContractTest::ExpectEveryBadResetRefused(uint64_t id) {
+  v1::ResetRequest r;
+  r.set_vector_id(id);
+  r.add_seeds(1);
+  r.add_seeds(2);
+  ExpectResetError(r, grpc::StatusCode::INVALID_ARGUMENT, "2 seeds");
+  r.add_seeds(3);
+  r.set_seed(4);
+  ExpectResetError(r, grpc::StatusCode::INVALID_ARGUMENT, "not both");
+  v1::ResetRequest m;
+  m.set_vector_id(id);
+  m.add_mask(true);
+  ExpectResetError(m, grpc::StatusCode::INVALID_ARGUMENT, "mask");
+  m.set_vector_id(id + 1);
+  ExpectResetError(m, grpc::StatusCode::NOT_FOUND, "no vector");
+}
+
 TEST_F(WireContractTest, StepAndResetErrorsChangeNothing) {
   v1::MakeRequest make = MakeRequestFor(3, 31);
   const uint64_t id = Make(make);
   v1::MakeRequest cmake = MakeRequestFor(2, 32, /*continuous=*/true);
   const uint64_t cid = Make(cmake);
-  auto expect_step_error = [&](const v1::StepRequest& r, grpc::StatusCode code, const char* hint) {
-    v1::StepResponse response;
-    grpc::Status status = Step(r, &response);
-    EXPECT_EQ(status.error_code(), code) << status.error_message();
-    EXPECT_NE(status.error_message().find(hint), std::string::npos) << status.error_message();
-  };
   // Before the first reset.
-  expect_step_error(DiscreteStep(id, {0, 0, 0}), grpc::StatusCode::FAILED_PRECONDITION, "Reset");
-  expect_step_error(ContinuousStep(cid, {0, 0, 0, 0}), grpc::StatusCode::FAILED_PRECONDITION,
-                    "Reset");
+  ExpectStepError(DiscreteStep(id, {0, 0, 0}), grpc::StatusCode::FAILED_PRECONDITION, "Reset");
+  ExpectStepError(ContinuousStep(cid, {0, 0, 0, 0}), grpc::StatusCode::FAILED_PRECONDITION,
+                  "Reset");
 
   auto local = LocalTwin(make);
   auto clocal = LocalTwin(cmake);
@@ -537,48 +583,8 @@ TEST_F(WireContractTest, StepAndResetErrorsChangeNothing) {
   ASSERT_TRUE(clocal->Reset(ResetArgs{}, &cexpected).ok());
   ResetOk(id);
   ResetOk(cid);
-
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  const float inf = std::numeric_limits<float>::infinity();
-  expect_step_error(DiscreteStep(id, {0, 0}), grpc::StatusCode::INVALID_ARGUMENT, "3 envs");
-  expect_step_error(DiscreteStep(id, {0, 0, 0, 0}), grpc::StatusCode::INVALID_ARGUMENT, "3 envs");
-  expect_step_error(DiscreteStep(id, {}), grpc::StatusCode::INVALID_ARGUMENT, "3 envs");
-  expect_step_error(DiscreteStep(id, {0, 4, 0}), grpc::StatusCode::INVALID_ARGUMENT, "env 1");
-  expect_step_error(DiscreteStep(id, {0, 0, -1}), grpc::StatusCode::INVALID_ARGUMENT, "env 2");
-  expect_step_error(ContinuousStep(id, {0, 0, 0, 0, 0, 0}), grpc::StatusCode::INVALID_ARGUMENT,
-                    "discrete");
-  v1::StepRequest both = DiscreteStep(id, {0, 0, 0});
-  both.add_continuous_actions(0.0f);
-  expect_step_error(both, grpc::StatusCode::INVALID_ARGUMENT, "not both");
-  expect_step_error(ContinuousStep(cid, {0, 0, nan, 0}), grpc::StatusCode::INVALID_ARGUMENT,
-                    "env 1");
-  expect_step_error(ContinuousStep(cid, {inf, 0, 0, 0}), grpc::StatusCode::INVALID_ARGUMENT,
-                    "finite");
-  expect_step_error(ContinuousStep(cid, {0, 0, 0}), grpc::StatusCode::INVALID_ARGUMENT, "send 4");
-  expect_step_error(DiscreteStep(cid, {0, 0}), grpc::StatusCode::INVALID_ARGUMENT, "continuous");
-  expect_step_error(DiscreteStep(987654321, {0, 0, 0}), grpc::StatusCode::NOT_FOUND, "make");
-
-  auto expect_reset_error = [&](const v1::ResetRequest& r, grpc::StatusCode code,
-                                const char* hint) {
-    v1::ResetResponse response;
-    grpc::Status status = Reset(r, &response);
-    EXPECT_EQ(status.error_code(), code) << status.error_message();
-    EXPECT_NE(status.error_message().find(hint), std::string::npos) << status.error_message();
-  };
-  v1::ResetRequest r;
-  r.set_vector_id(id);
-  r.add_seeds(1);
-  r.add_seeds(2);
-  expect_reset_error(r, grpc::StatusCode::INVALID_ARGUMENT, "2 seeds");
-  r.add_seeds(3);
-  r.set_seed(4);
-  expect_reset_error(r, grpc::StatusCode::INVALID_ARGUMENT, "not both");
-  v1::ResetRequest m;
-  m.set_vector_id(id);
-  m.add_mask(true);
-  expect_reset_error(m, grpc::StatusCode::INVALID_ARGUMENT, "mask");
-  m.set_vector_id(id + 1);
-  expect_reset_error(m, grpc::StatusCode::NOT_FOUND, "no vector");
+  ExpectEveryBadActionRefused(id, cid);
+  ExpectEveryBadResetRefused(id);
 
   // None of it touched the envs: the trajectories continue exactly as the local twins'.
   ASSERT_TRUE(local->StepDiscrete(std::vector<int32_t>{1, 2, 3}, &expected).ok());
@@ -590,7 +596,7 @@ TEST_F(WireContractTest, StepAndResetErrorsChangeNothing) {
 
   EXPECT_TRUE(Close(id).ok());
   EXPECT_EQ(Close(id).error_code(), grpc::StatusCode::NOT_FOUND) << "closed twice";
-  expect_step_error(DiscreteStep(id, {0, 0, 0}), grpc::StatusCode::NOT_FOUND, "closed");
+  ExpectStepError(DiscreteStep(id, {0, 0, 0}), grpc::StatusCode::NOT_FOUND, "closed");
   EXPECT_TRUE(Close(cid).ok());
 }
 

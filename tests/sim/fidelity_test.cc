@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <memory>
 #include <string>
 
 #include "server/sim/tools/replay.h"
@@ -18,19 +19,16 @@ namespace {
 class FidelityTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    cases_ = new std::vector<CaseReplay>();
+    cases_ = std::make_unique<std::vector<CaseReplay>>();
     const Status s = ReplayReferenceFile(
-        std::string(LANDER_TEST_DATA_DIR) + "/lunar_lander_v3_episodes.jsonl", cases_);
+        std::string(LANDER_TEST_DATA_DIR) + "/lunar_lander_v3_episodes.jsonl", cases_.get());
     ASSERT_TRUE(s.ok()) << s.ToString();
   }
-  static void TearDownTestSuite() {
-    delete cases_;
-    cases_ = nullptr;
-  }
-  static std::vector<CaseReplay>* cases_;
+  static void TearDownTestSuite() { cases_.reset(); }
+  static std::unique_ptr<std::vector<CaseReplay>> cases_;
 };
 
-std::vector<CaseReplay>* FidelityTest::cases_ = nullptr;
+std::unique_ptr<std::vector<CaseReplay>> FidelityTest::cases_;
 
 TEST_F(FidelityTest, CoversEveryRecordedVariant) {
   ASSERT_EQ(cases_->size(), 40u);
