@@ -70,10 +70,9 @@ Decoded Decode(const std::string& path) {
   return out;
 }
 
-TEST(GifRecorderTest, RecordsALanding) {
-  const std::string path = TempPath("landing.gif");
-  std::unique_ptr<GifRecorder> recorder;
-  ASSERT_TRUE(GifRecorder::Open(path, 600, 400, 4, &recorder).ok());
+// Flies the heuristic on seed 1 for 80 steps, adding every other frame to `recorder`, and
+// returns the frames added.
+std::vector<RgbFrame> RecordHeuristicFlight(GifRecorder* recorder) {
   EnvOptions options;
   options.render = true;
   LunarLander env(options);
@@ -82,14 +81,60 @@ TEST(GifRecorderTest, RecordsALanding) {
   std::vector<RgbFrame> recorded;
   for (int t = 0; t < 80; ++t) {
     StepResult r;
-    ASSERT_TRUE(env.StepDiscrete(HeuristicDiscreteAction(obs), &r).ok());
+    EXPECT_TRUE(env.StepDiscrete(HeuristicDiscreteAction(obs), &r).ok());
     obs = r.observation;
     if (t % 2 != 0) continue;
     RgbFrame frame;
-    ASSERT_TRUE(renderer.Render(&env, &frame).ok());
-    ASSERT_TRUE(recorder->AddFrame(frame).ok());
+    EXPECT_TRUE(renderer.Render(&env, &frame).ok());
+    EXPECT_TRUE(recorder->AddFrame(frame).ok());
     recorded.push_back(frame);
   }
+  return recorded;
+}
+
+struct FrameDifference {
+  long pixels = 0;
+  long inexact = 0;
+  int max_channel_error = 0;
+};
+
+// Compares the decoded frames with the recorded ones pixel by pixel. The scene's area colours
+// must come back exactly; only rare anti-aliasing blends (the lander's 1-px outline among
+// them) may be quantised, in frames whose changed pixels hold more than 255 colours.
+FrameDifference CompareWithScene(const std::vector<RgbFrame>& recorded, const Decoded& gif) {
+  const std::vector<std::array<uint8_t, 3>> scene = {
+      {0, 0, 0}, {255, 255, 255}, {128, 102, 230}, {204, 204, 0}, {255, 108, 108}};
+  FrameDifference d;
+  for (size_t i = 0; i < recorded.size(); ++i) {
+    for (int y = 0; y < recorded[i].height; ++y) {
+      for (int x = 0; x < recorded[i].width; ++x) {
+        const uint8_t* want = recorded[i].pixel(x, y);
+        const uint8_t* got = gif.frames[i].pixel(x, y);
+        ++d.pixels;
+        if (std::memcmp(want, got, 3) == 0) continue;
+        ++d.inexact;
+        for (int c = 0; c < 3; ++c) {
+          d.max_channel_error = std::max(d.max_channel_error, std::abs(want[c] - got[c]));
+        }
+        for (const auto& colour : scene) {
+          if (std::memcmp(want, colour.data(), 3) != 0) continue;
+          ADD_FAILURE() << "scene colour lost in frame " << i << " at " << x << "," << y << ": got "
+                        << int{got[0]} << "," << int{got[1]} << "," << int{got[2]} << " want "
+                        << int{want[0]} << "," << int{want[1]} << "," << int{want[2]};
+          return d;
+        }
+      }
+    }
+  }
+  return d;
+}
+
+TEST(GifRecorderTest, RecordsALanding) {
+  const std::string path = TempPath("landing.gif");
+  std::unique_ptr<GifRecorder> recorder;
+  ASSERT_TRUE(GifRecorder::Open(path, 600, 400, 4, &recorder).ok());
+  std::vector<RgbFrame> recorded = RecordHeuristicFlight(recorder.get());
+  ASSERT_FALSE(recorded.empty());
   recorded.push_back(recorded.back());  // an unchanged frame still takes its time slot
   ASSERT_TRUE(recorder->AddFrame(recorded.back()).ok());
   EXPECT_EQ(recorder->frames(), static_cast<int>(recorded.size()));
@@ -102,36 +147,12 @@ TEST(GifRecorderTest, RecordsALanding) {
   EXPECT_EQ(gif.height, 400);
   EXPECT_TRUE(gif.loops_forever);
   ASSERT_EQ(gif.frames.size(), recorded.size());
-  // The scene's area colours come back exactly; only rare anti-aliasing blends (the lander's
-  // 1-px outline among them) may be quantised, in frames whose changed pixels hold more than 255
-  // colours.
-  const std::vector<std::array<uint8_t, 3>> scene = {
-      {0, 0, 0}, {255, 255, 255}, {128, 102, 230}, {204, 204, 0}, {255, 108, 108}};
-  long pixels = 0, inexact = 0;
-  int max_error = 0;
-  for (size_t i = 0; i < recorded.size(); ++i) {
-    EXPECT_EQ(gif.delays_cs[i], 4);
-    for (int y = 0; y < 400; ++y) {
-      for (int x = 0; x < 600; ++x) {
-        const uint8_t* want = recorded[i].pixel(x, y);
-        const uint8_t* got = gif.frames[i].pixel(x, y);
-        ++pixels;
-        if (std::memcmp(want, got, 3) == 0) continue;
-        ++inexact;
-        for (int c = 0; c < 3; ++c) max_error = std::max(max_error, std::abs(want[c] - got[c]));
-        for (const auto& colour : scene) {
-          ASSERT_NE(std::memcmp(want, colour.data(), 3), 0)
-              << "scene colour lost in frame " << i << " at " << x << "," << y << ": got "
-              << int{got[0]} << "," << int{got[1]} << "," << int{got[2]} << " want " << int{want[0]}
-              << "," << int{want[1]} << "," << int{want[2]};
-        }
-      }
-    }
-  }
-  std::printf("inexact pixels %ld of %ld (%.4f%%), max channel error %d\n", inexact, pixels,
-              100.0 * inexact / pixels, max_error);
-  EXPECT_LT(inexact, pixels / 1000);
-  EXPECT_LE(max_error, 16);  // measured 7
+  for (const int delay : gif.delays_cs) EXPECT_EQ(delay, 4);
+  const FrameDifference d = CompareWithScene(recorded, gif);
+  std::printf("inexact pixels %ld of %ld (%.4f%%), max channel error %d\n", d.inexact, d.pixels,
+              100.0 * d.inexact / d.pixels, d.max_channel_error);
+  EXPECT_LT(d.inexact, d.pixels / 1000);
+  EXPECT_LE(d.max_channel_error, 16);  // measured 7
   EXPECT_EQ(gif.image_areas[0], 600 * 400);
   long stored = 0;
   for (size_t i = 1; i < recorded.size(); ++i) stored += gif.image_areas[i];
