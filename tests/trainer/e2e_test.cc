@@ -61,8 +61,10 @@ class Child {
     }
   }
   void Signal(int sig) { ::kill(pid_, sig); }
-  // Exit code, or -signal.
+  // Exit code, or -signal; 127 if it never started (as a shell reports a command it cannot
+  // run), rather than waiting for whichever child ends next.
   int Wait() {
+    if (pid_ <= 0) return 127;
     int status = 0;
     while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
     }
@@ -120,6 +122,13 @@ class TrainerE2eTest : public ::testing::Test {
   std::vector<std::string> Cli(std::vector<std::string> args) {
     args.insert(args.begin(), LANDER_TRAIN_BINARY_PATH);
     return args;
+  }
+
+  // Runs lander-train with `args` to its end and returns its exit code; its stdout goes to
+  // dir_/name and its stderr to dir_/name.err.
+  int RunCli(const std::vector<std::string>& args, const std::string& name) {
+    Child child(Cli(args), dir_ / name);
+    return child.Wait();
   }
 
   fs::path dir_;
@@ -242,12 +251,8 @@ TEST_F(TrainerE2eTest, FlagsTheParserRefusesExit2) {
                                                          {"train", "--no-such-flag"},
                                                          {"eval"},
                                                          {"train", "--envs", "0"}};
-  for (const auto& args : refused) {
-    Child child(Cli(args), dir_ / "refused.out");
-    EXPECT_EQ(child.Wait(), 2) << args.back();
-  }
-  Child help(Cli({"train", "--help"}), dir_ / "help.out");
-  EXPECT_EQ(help.Wait(), 0);
+  for (const auto& args : refused) EXPECT_EQ(RunCli(args, "refused.out"), 2) << args.back();
+  EXPECT_EQ(RunCli({"train", "--help"}, "help.out"), 0);
   EXPECT_NE(ReadFile(dir_ / "help.out").find("--select-until-score"), std::string::npos);
 }
 
@@ -265,11 +270,7 @@ TEST_F(TrainerE2eTest, CliTrainsEvaluatesAndResumes) {
                                            "--log-every",      "5"};
   std::vector<std::string> train = {"train", "--steps", "1024"};
   train.insert(train.end(), common.begin(), common.end());
-  {
-    Child child(Cli(train), dir_ / "train.out");
-    ASSERT_TRUE(child.started());
-    ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "train.out.err");
-  }
+  ASSERT_EQ(RunCli(train, "train.out"), 0) << ReadFile(dir_ / "train.out.err");
   const std::string out = ReadFile(dir_ / "train.out");
   EXPECT_NE(out.find("Epoch: 5, Reward: "), std::string::npos) << out;
   EXPECT_NE(out.find("[fast] episodes"), std::string::npos) << out;
@@ -279,12 +280,11 @@ TEST_F(TrainerE2eTest, CliTrainsEvaluatesAndResumes) {
   }
   EXPECT_NE(ReadFile(run / "summary.txt").find("env_steps=1024"), std::string::npos);
 
-  {
-    Child child(Cli({"eval", "--server", server_->grpc_address(), "--checkpoint",
-                     (run / "checkpoint.bin").string(), "--episodes", "3"}),
-                dir_ / "eval.out");
-    ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "eval.out.err");
-  }
+  ASSERT_EQ(RunCli({"eval", "--server", server_->grpc_address(), "--checkpoint",
+                    (run / "checkpoint.bin").string(), "--episodes", "3"},
+                   "eval.out"),
+            0)
+      << ReadFile(dir_ / "eval.out.err");
   const std::string eval = ReadFile(dir_ / "eval.out");
   for (int i = 1; i <= 3; ++i) {
     EXPECT_NE(eval.find("Test Episode " + std::to_string(i) + ", Total Reward: "),
@@ -296,10 +296,7 @@ TEST_F(TrainerE2eTest, CliTrainsEvaluatesAndResumes) {
   std::vector<std::string> resume = {"train", "--steps", "2048", "--resume",
                                      (run / "checkpoint.bin").string()};
   resume.insert(resume.end(), common.begin(), common.end());
-  {
-    Child child(Cli(resume), dir_ / "resume.out");
-    ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "resume.out.err");
-  }
+  ASSERT_EQ(RunCli(resume, "resume.out"), 0) << ReadFile(dir_ / "resume.out.err");
   EXPECT_NE(ReadFile(run / "summary.txt").find("env_steps=2048 updates=8"), std::string::npos)
       << ReadFile(run / "summary.txt");
   EXPECT_NE(ReadFile(dir_ / "resume.out.err").find("resuming fast"), std::string::npos);
@@ -307,19 +304,14 @@ TEST_F(TrainerE2eTest, CliTrainsEvaluatesAndResumes) {
   // A contradicting flag is refused; so is a corrupt checkpoint, with the reason.
   std::vector<std::string> conflict = resume;
   conflict.push_back("--continuous");
-  {
-    Child child(Cli(conflict), dir_ / "conflict.out");
-    EXPECT_EQ(child.Wait(), 2);
-  }
+  EXPECT_EQ(RunCli(conflict, "conflict.out"), 2);
   EXPECT_NE(ReadFile(dir_ / "conflict.out.err").find("contradicts the checkpoint"),
             std::string::npos);
   std::ofstream(dir_ / "corrupt.bin") << "LANDERCK\x01\0\0\0 broken";
-  {
-    Child child(Cli({"eval", "--server", server_->grpc_address(), "--checkpoint",
-                     (dir_ / "corrupt.bin").string()}),
-                dir_ / "corrupt.out");
-    EXPECT_EQ(child.Wait(), 1);
-  }
+  EXPECT_EQ(RunCli({"eval", "--server", server_->grpc_address(), "--checkpoint",
+                    (dir_ / "corrupt.bin").string()},
+                   "corrupt.out"),
+            1);
   EXPECT_NE(ReadFile(dir_ / "corrupt.out.err").find("corrupt"), std::string::npos)
       << ReadFile(dir_ / "corrupt.out.err");
 }
@@ -411,13 +403,11 @@ TEST_F(TrainerE2eTest, MainJobEndsWithTheArticleTestAndASummaryPerMode) {
 // whole run (417,792 env steps) takes about 40 s on 2 cores.
 TEST_F(TrainerE2eTest, CliSolvesWithTheDefaultsAndKeepsAPolicyThatLands) {
   const fs::path run = dir_ / "run";
-  {
-    Child child(Cli({"train", "--server", server_->grpc_address(), "--output", run.string(),
-                     "--metrics", "off", "--progress-every", "5"}),
-                dir_ / "train.out");
-    ASSERT_TRUE(child.started());
-    ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "train.out.err");
-  }
+  ASSERT_EQ(RunCli({"train", "--server", server_->grpc_address(), "--output", run.string(),
+                    "--metrics", "off", "--progress-every", "5"},
+                   "train.out"),
+            0)
+      << ReadFile(dir_ / "train.out.err");
   const std::string out = ReadFile(dir_ / "train.out");
   EXPECT_NE(out.find("Solved at episode"), std::string::npos) << out;
   EXPECT_NE(out.find("Best validation: "), std::string::npos) << out;
@@ -428,12 +418,11 @@ TEST_F(TrainerE2eTest, CliSolvesWithTheDefaultsAndKeepsAPolicyThatLands) {
   const std::string summary = ReadFile(run / "summary.txt");
   EXPECT_NE(summary.find("solved=1"), std::string::npos) << summary;
 
-  {
-    Child child(Cli({"eval", "--server", server_->grpc_address(), "--checkpoint",
-                     (run / "best.bin").string(), "--episodes", "20", "--deterministic"}),
-                dir_ / "eval.out");
-    ASSERT_EQ(child.Wait(), 0) << ReadFile(dir_ / "eval.out.err");
-  }
+  ASSERT_EQ(RunCli({"eval", "--server", server_->grpc_address(), "--checkpoint",
+                    (run / "best.bin").string(), "--episodes", "20", "--deterministic"},
+                   "eval.out"),
+            0)
+      << ReadFile(dir_ / "eval.out.err");
   const std::string eval = ReadFile(dir_ / "eval.out");
   const std::string key = "Mean reward over 20 deterministic episodes: ";
   const size_t at = eval.find(key);
