@@ -58,6 +58,14 @@ const char* TransportName(Transport transport) {
 
 ServerMetrics::ServerMetrics(int max_envs_total)
     : registry_(std::make_shared<prometheus::Registry>()) {
+  // In this order, the order of the scrape.
+  RegisterEnvMetrics();
+  RegisterCapacityMetrics(max_envs_total);
+  RegisterRebuildMetrics();
+  RegisterRpcMetrics();
+}
+
+void ServerMetrics::RegisterEnvMetrics() {
   steps_ = &BuildCounter()
                 .Name("lander_env_steps_total")
                 .Help("Env steps taken (one per env per Step request).")
@@ -88,6 +96,9 @@ ServerMetrics::ServerMetrics(int max_envs_total)
                          .Help("Length of finished episodes in env steps.")
                          .Register(*registry_)
                          .Add({}, kLengthBuckets);
+}
+
+void ServerMetrics::RegisterCapacityMetrics(int max_envs_total) {
   envs_live_ = &BuildGauge()
                     .Name("lander_envs_live")
                     .Help("Envs currently allocated on this server.")
@@ -119,7 +130,9 @@ ServerMetrics::ServerMetrics(int max_envs_total)
                      .Help("Envs stepped per Step request.")
                      .Register(*registry_)
                      .Add({}, kBatchBuckets);
-  RegisterRebuildMetrics();
+}
+
+void ServerMetrics::RegisterRpcMetrics() {
   auto& duration = BuildHistogram()
                        .Name("lander_rpc_duration_seconds")
                        .Help("Time from receiving a request to finishing its reply.")

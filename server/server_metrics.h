@@ -86,7 +86,12 @@ class ServerMetrics {
   static constexpr int kNumTransports = static_cast<int>(Transport::kCount);
   static constexpr int kNumCodes = 17;
 
+  // The constructor's steps: env steps and episodes; capacity and occupancy; rebuilds of
+  // journaled vectors; RPC durations, errors and the build.
+  void RegisterEnvMetrics();
+  void RegisterCapacityMetrics(int max_envs_total);
   void RegisterRebuildMetrics();
+  void RegisterRpcMetrics();
 
   std::shared_ptr<prometheus::Registry> registry_;
   prometheus::Counter* steps_;
