@@ -13,6 +13,4 @@ gtest_discover_tests(server_unit_tests PROPERTIES LABELS unit)
 add_executable(server_integration_tests wire_contract_test.cc lifecycle_test.cc
                                         resume_wire_test.cc)
 target_link_libraries(server_integration_tests PRIVATE server_test_util GTest::gtest_main)
-target_compile_definitions(server_integration_tests PRIVATE
-  PROMTOOL_PATH="/usr/bin/promtool")
 gtest_discover_tests(server_integration_tests PROPERTIES LABELS integration TIMEOUT 120)

@@ -14,8 +14,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <cstdio>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <optional>
@@ -26,6 +24,7 @@
 
 #include "tests/server/server_test_util.h"
 #include "tests/support/metrics_scrape.h"
+#include "tests/support/promtool.h"
 
 namespace lander::testing {
 namespace {
@@ -351,7 +350,6 @@ TEST(ServerLifecycleTest, MetricsCountTheWorkAndPassPromtool) {
   reset.set_vector_id(id);
   ASSERT_TRUE(session.Call(AsSession(reset)).has_reset());
   int episodes = 0;
-  int landed = 0;
   int truncated = 0;
   for (int t = 0; t < 100; ++t) {
     r = session.Call(AsSession(DiscreteStep(id, {0, 1, 2, 3})));
@@ -361,7 +359,6 @@ TEST(ServerLifecycleTest, MetricsCountTheWorkAndPassPromtool) {
       truncated += r.step().truncated(i) && !r.step().terminated(i);
     }
   }
-  (void)landed;
   for (int k = 0; k < 3; ++k) {
     EXPECT_EQ(UnaryStep(stub.get(), "m", DiscreteStep(id, {7, 0, 0, 0})).error_code(),
               grpc::StatusCode::INVALID_ARGUMENT);
@@ -395,16 +392,8 @@ TEST(ServerLifecycleTest, MetricsCountTheWorkAndPassPromtool) {
   EXPECT_EQ(FindSample(text, "lander_episode_return_count"), episodes);
   EXPECT_EQ(FindSample(text, "lander_server_info{version=\"0.1.0\"}"), 1.0);
 
-  const std::string path = ::testing::TempDir() + "/lander_server_scrape.txt";
-  std::ofstream(path) << text;
-  const std::string command = std::string(PROMTOOL_PATH) + " check metrics < " + path + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string output;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
-  const int rc = pclose(pipe);
-  EXPECT_EQ(rc, 0) << "promtool check metrics:\n" << output;
+  const PromtoolVerdict promtool = PromtoolCheckMetrics(text);
+  EXPECT_EQ(promtool.exit_code, 0) << "promtool check metrics:\n" << promtool.output;
   EXPECT_TRUE(session.Finish().ok());
 }
 

@@ -1,6 +1,8 @@
 # lander_test_support: helpers every test suite may use to run a real lander-server on
-# ephemeral loopback ports (ServerProcess) and to read its Prometheus endpoint.
-add_library(lander_test_support STATIC server_process.cc)
+# ephemeral loopback ports (ServerProcess), to read its Prometheus endpoint and to lint a scrape
+# with promtool.
+add_library(lander_test_support STATIC server_process.cc promtool.cc)
+target_compile_definitions(lander_test_support PRIVATE PROMTOOL_PATH="/usr/bin/promtool")
 target_include_directories(lander_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lander_test_support PUBLIC lander_sim lander_metrics_scrape)
 if(TARGET lander-server)

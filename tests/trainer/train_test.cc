@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "tests/support/metrics_scrape.h"
+#include "tests/support/promtool.h"
 #include "tests/trainer/fake_env.h"
 #include "trainer/checkpoint.h"
 #include "trainer/evaluate.h"
@@ -998,16 +999,8 @@ TEST_F(TrainTest, MetricsEndpointPassesPromtool) {
   EXPECT_GT(*FindSample(body, "lander_trainer_entropy"), 0.5);  // 4 actions, early in training
   EXPECT_GT(*FindSample(body, "lander_trainer_steps_per_second"), 0);
 
-  const fs::path scrape = dir_ / "scrape.txt";
-  std::ofstream(scrape) << body;
-  const std::string command = "promtool check metrics < " + scrape.string() + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string output;
-  char buf[256];
-  while (std::fgets(buf, sizeof(buf), pipe) != nullptr) output += buf;
-  const int rc = ::pclose(pipe);
-  EXPECT_EQ(rc, 0) << "promtool says:\n" << output;
+  const auto promtool = lander::testing::PromtoolCheckMetrics(body);
+  EXPECT_EQ(promtool.exit_code, 0) << "promtool says:\n" << promtool.output;
 }
 
 TEST_F(TrainTest, MetricsAddressInUseIsAClearError) {
