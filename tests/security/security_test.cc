@@ -229,6 +229,42 @@ TEST_F(SecurityTest, BadTlsFilesStopTheServerAtStart) {
 
 // ---- Tokens -------------------------------------------------------------------------------
 
+// A client without a valid token, and the codes the server must answer it with.
+struct Intruder {
+  std::string name;
+  ChannelSecurity security;
+  StatusCode code;  // of everything but GetSpec
+  StatusCode spec_code;
+};
+
+// Every RPC `who` can make, unary and on a Session, on `vector` (another client's) or new,
+// claiming to be that client by x-lander-client-id; each must end with `who`'s code.
+void ExpectEveryCallRefused(const std::string& address, const Intruder& who,
+                            const VectorHandle& vector) {
+  SCOPED_TRACE(who.name);
+  // Impersonation does not help: x-lander-client-id is ignored with tokens on.
+  LanderClient client(ChannelTo(address, who.security, "alice"), std::chrono::seconds(5));
+  v1::Spec spec;
+  EXPECT_EQ(client.GetSpec(&spec).code(), who.spec_code);
+  VectorHandle made;
+  EXPECT_EQ(client.Make(Envs(1), &made).code(), who.code);
+  VectorStep step;
+  EXPECT_EQ(client.Reset(vector, ResetArgs{}, &step).code(), who.code);
+  const std::vector<int32_t> actions = {2, 2};
+  EXPECT_EQ(client.StepDiscrete(vector, actions, &step).code(), who.code);
+  v1::RenderResponse frame;
+  EXPECT_EQ(client.Render(vector, 0, v1::IMAGE_FORMAT_PNG, &frame).code(), who.code);
+  EXPECT_EQ(client.Close(vector).code(), who.code);
+
+  Session session(client.channel());
+  v1::SessionRequest make;
+  make.mutable_make()->set_num_envs(1);
+  v1::SessionResponse reply;
+  const Status sent = session.Send(make);
+  const Status received = sent.ok() ? session.Receive(&reply) : sent;
+  EXPECT_EQ(received.code(), who.code) << received.ToString();
+}
+
 // Every way in without a valid token, on a server holding one env vector of a valid client:
 // unary calls and Session streams are refused with UNAUTHENTICATED (or PERMISSION_DENIED for a
 // read-only token off its scope), and the vector is exactly as it was.
@@ -244,41 +280,13 @@ TEST_F(SecurityTest, CallsWithoutAValidTokenAreRefusedAndChangeNothing) {
   VectorStep step;
   ASSERT_TRUE(good.Reset(vector, ResetArgs{}, &step).ok());
 
-  struct Intruder {
-    std::string name;
-    ChannelSecurity security;
-    StatusCode code;  // of everything but GetSpec
-    StatusCode spec_code;
-  };
   const std::vector<Intruder> intruders = {
       {"no token", {}, StatusCode::kUnauthenticated, StatusCode::kUnauthenticated},
       {"wrong token", Token("guessed-token"), StatusCode::kUnauthenticated,
        StatusCode::kUnauthenticated},
       {"read-only token", Token("reader-token"), StatusCode::kPermissionDenied, StatusCode::kOk},
   };
-  for (const Intruder& who : intruders) {
-    SCOPED_TRACE(who.name);
-    // Impersonation does not help: x-lander-client-id is ignored with tokens on.
-    LanderClient client(ChannelTo(address, who.security, "alice"), std::chrono::seconds(5));
-    v1::Spec spec;
-    EXPECT_EQ(client.GetSpec(&spec).code(), who.spec_code);
-    VectorHandle made;
-    EXPECT_EQ(client.Make(Envs(1), &made).code(), who.code);
-    EXPECT_EQ(client.Reset(vector, ResetArgs{}, &step).code(), who.code);
-    const std::vector<int32_t> actions = {2, 2};
-    EXPECT_EQ(client.StepDiscrete(vector, actions, &step).code(), who.code);
-    v1::RenderResponse frame;
-    EXPECT_EQ(client.Render(vector, 0, v1::IMAGE_FORMAT_PNG, &frame).code(), who.code);
-    EXPECT_EQ(client.Close(vector).code(), who.code);
-
-    Session session(client.channel());
-    v1::SessionRequest make;
-    make.mutable_make()->set_num_envs(1);
-    v1::SessionResponse reply;
-    Status sent = session.Send(make);
-    const Status received = sent.ok() ? session.Receive(&reply) : sent;
-    EXPECT_EQ(received.code(), who.code) << received.ToString();
-  }
+  for (const Intruder& who : intruders) ExpectEveryCallRefused(address, who, vector);
   // Nothing was made, and alice's vector was neither stepped, reset nor closed: its next step
   // matches a fresh twin's first step.
   std::string metrics;
