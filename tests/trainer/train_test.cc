@@ -1206,6 +1206,48 @@ TEST_F(TrainTest, ContinuousLanderTrainsAndEvaluates) {
   EXPECT_EQ(result.returns.size(), 2u);
 }
 
+// The guards of the library call, which the command line's own checks keep it from reaching:
+// each refusal has its code and names its cause, and no episode is played.
+TEST_F(TrainTest, EvalRefusesBadOptionsWithTheirCause) {
+  TrainResult r;
+  ASSERT_TRUE(Train(Tiny("run"), local_.get(), nullptr, nullptr, &r).ok());
+  auto refusal = [&](const EvalOptions& e, StatusCode code) {
+    std::ostringstream out;
+    EvalOptions quiet = e;
+    quiet.out = &out;
+    EvalResult result;
+    const Status s = Evaluate(quiet, local_.get(), &result);
+    EXPECT_EQ(s.code(), code) << s.ToString();
+    EXPECT_TRUE(result.returns.empty());
+    EXPECT_EQ(out.str(), "");
+    return s.message();
+  };
+  EXPECT_NE(refusal({.checkpoint = r.checkpoint_path, .episodes = 0}, StatusCode::kInvalidArgument)
+                .find("--episodes must be >= 1"),
+            std::string::npos);
+  EXPECT_NE(refusal({.checkpoint = r.checkpoint_path, .episodes = 1, .temperature = 20},
+                    StatusCode::kInvalidArgument)
+                .find("temperature 20 outside [0.01, 10]"),
+            std::string::npos);
+  // A checkpoint whose stored eval temperature is out of range is the file's fault.
+  Checkpoint c;
+  ASSERT_TRUE(ReadCheckpoint(r.checkpoint_path, &c).ok());
+  c.header["fast"]["eval_temperature"] = 50.0;
+  const std::string odd = (dir_ / "odd-temperature.bin").string();
+  ASSERT_TRUE(WriteCheckpoint(odd, c).ok());
+  const std::string message = refusal({.checkpoint = odd, .episodes = 1}, StatusCode::kDataLoss);
+  EXPECT_NE(message.find("has an eval temperature 50 outside [0.01, 10]; give eval --temperature"),
+            std::string::npos)
+      << message;
+  std::ostringstream played;
+  EvalResult result;
+  EXPECT_TRUE(Evaluate({.checkpoint = odd, .episodes = 1, .temperature = 0.5, .out = &played},
+                       local_.get(), &result)
+                  .ok())
+      << "--temperature overrides the checkpoint's";
+  EXPECT_EQ(result.returns.size(), 1u);
+}
+
 TEST_F(TrainTest, RejectsBadOptions) {
   TrainResult r;
   TrainOptions o = Tiny();
