@@ -8,15 +8,14 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 namespace lander::testing {
 
 PromtoolVerdict PromtoolCheckMetrics(const std::string& exposition) {
   PromtoolVerdict verdict;
-  const char* tmp = ::getenv("TMPDIR");
-  std::string path =
-      std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/lander_scrape_XXXXXX";
+  std::string path = (std::filesystem::temp_directory_path() / "lander_scrape_XXXXXX").string();
   const int fd = ::mkstemp(path.data());
   if (fd < 0) {
     verdict.output = "could not create a temporary file for the scrape";
